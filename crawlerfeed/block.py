@@ -1,0 +1,191 @@
+"""The block protocol: an FMI-like co-simulation interface for Python blocks.
+
+A block mirrors an FMI 2/3 co-simulation slave so that a native block and an imported FMU are
+interchangeable for the master, and so that exporting a block as an FMU is a transliteration.
+
+Life cycle (FMI names in brackets)::
+
+    blk = Type(name, params)     # instantiate + set parameters   [fmi2Instantiate, fmi2SetXXX]
+    blk.initialize(t0)           # outputs valid at t0              [fmi2ExitInitializationMode]
+    loop:
+        blk.u[i] = ...           # set inputs                       [fmi2SetReal]
+        blk.do_step(t, h)        # advance t -> t+h, inputs held   [fmi2DoStep]
+        ... blk.y[j] ...         # get outputs (at t+h)             [fmi2GetReal]
+    blk.terminate()                                                 [fmi2Terminate]
+
+Inputs and outputs are real scalars, held in the plain Python lists ``blk.u`` and ``blk.y`` in
+the order of ``blk.inputs`` / ``blk.outputs`` (lists are the fastest thing Python indexes).
+The master keeps references to these two lists: a block mutates them in place
+(``self.y[0] = v``) and never rebinds them.
+Outputs that depend directly on inputs (direct feedthrough, FMI ModelStructure) are declared
+with ``Variable.depends_on``; such blocks refresh those outputs in ``compute_outputs(t)``,
+which the master calls after setting new inputs. ``do_step`` must leave ``y`` consistent with
+the state at t+h and the inputs it was stepped with.
+
+State capture and restore (``get_state``/``set_state``, FMI get/setFMUstate) copy the
+attributes named in ``state_attrs`` (plus ``u`` and ``y``), so a master can roll back a step.
+
+For the monolithic reference solver a block may also expose its continuous-time form
+(python-control style): ``continuous()`` returns a :class:`Continuous` with ``x0``,
+``f(t, x, u) -> dx/dt`` and ``g(t, x, u) -> y``. Blocks that have none return None.
+
+Everything inside a block is SI; units appear only in declarations (pint strings).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar, Mapping, Sequence
+
+import numpy as np
+
+CAUSALITIES = ("parameter", "input", "output")
+KINDS = ("real", "integer", "boolean", "string", "real_array")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A declared variable of a block (FMI ScalarVariable).
+
+    unit: a pint unit string in SI ("m/s", "N*m", "1" for dimensionless); None means the
+    unit follows the connected signal (generic blocks such as gain or sum).
+    start: default value; for a parameter, None means the parameter is required.
+    depends_on: for outputs, the names of the inputs with direct feedthrough.
+    tunable: for parameters, may change between runs without rebuilding the block's structure
+    (becomes a tunable FMU parameter on export).
+    """
+
+    name: str
+    causality: str
+    unit: str | None = None
+    start: Any = None
+    description: str = ""
+    kind: str = "real"
+    depends_on: tuple[str, ...] = ()
+    tunable: bool = True
+
+    def __post_init__(self):
+        if self.causality not in CAUSALITIES:
+            raise ValueError(f"causality must be one of {CAUSALITIES}, got {self.causality!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
+
+
+def param(name, unit=None, start=None, description="", kind="real", tunable=True):
+    """Declare a parameter."""
+    return Variable(name, "parameter", unit, start, description, kind, (), tunable)
+
+
+def inp(name, unit=None, start=0.0, description=""):
+    """Declare a real input."""
+    return Variable(name, "input", unit, float(start), description)
+
+
+def out(name, unit=None, start=0.0, description="", depends_on=()):
+    """Declare a real output; depends_on lists inputs with direct feedthrough."""
+    return Variable(name, "output", unit, float(start), description, "real", tuple(depends_on))
+
+
+@dataclass
+class Continuous:
+    """Continuous-time form of a block for the monolithic reference solver.
+
+    x0: initial state (may be empty); f(t, x, u) -> dx/dt; g(t, x, u) -> y (sequence of the
+    block's outputs in declaration order). u is a numpy array in input order.
+    """
+
+    x0: np.ndarray
+    f: Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+    g: Callable[[float, np.ndarray, np.ndarray], Sequence[float]]
+
+
+class BlockError(Exception):
+    """A block could not be built or stepped; the message is for the user."""
+
+
+class Block:
+    """Base class of every block. Subclasses declare PARAMETERS, INPUTS, OUTPUTS and step.
+
+    Subclasses with ports that depend on parameters (e.g. a sum with n inputs) override
+    ``declare_ports``. Parameters arrive in SI as ``self.p[name]``.
+    """
+
+    type_name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    PARAMETERS: ClassVar[tuple[Variable, ...]] = ()
+    INPUTS: ClassVar[tuple[Variable, ...]] = ()
+    OUTPUTS: ClassVar[tuple[Variable, ...]] = ()
+    state_attrs: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, name: str, params: Mapping[str, Any] | None = None):
+        self.name = name
+        params = dict(params or {})
+        known = {v.name: v for v in self.PARAMETERS}
+        unknown = [k for k in params if k not in known]
+        if unknown:
+            raise BlockError(f"{self.type_name} '{name}': unknown parameter(s) {unknown}")
+        self.p: dict[str, Any] = {}
+        for v in self.PARAMETERS:
+            if v.name in params:
+                self.p[v.name] = params[v.name]
+            elif v.start is not None:
+                self.p[v.name] = copy.deepcopy(v.start)
+            else:
+                raise BlockError(f"{self.type_name} '{name}': missing required parameter '{v.name}'")
+        self.inputs, self.outputs = self.declare_ports()
+        self.u: list[float] = [float(v.start) for v in self.inputs]
+        self.y: list[float] = [float(v.start) for v in self.outputs]
+        self.setup()
+
+    # -- structure -------------------------------------------------------------------------
+    def declare_ports(self) -> tuple[list[Variable], list[Variable]]:
+        """Inputs and outputs of this instance; default: the class declarations."""
+        return list(self.INPUTS), list(self.OUTPUTS)
+
+    def setup(self) -> None:
+        """Check parameters and build internal matrices (after parameters are set)."""
+
+    def input_index(self, name: str) -> int:
+        return [v.name for v in self.inputs].index(name)
+
+    def output_index(self, name: str) -> int:
+        return [v.name for v in self.outputs].index(name)
+
+    def feedthrough(self) -> dict[str, tuple[str, ...]]:
+        """Output name -> the inputs it depends on directly (FMI ModelStructure)."""
+        return {v.name: v.depends_on for v in self.outputs}
+
+    # -- life cycle ------------------------------------------------------------------------
+    def initialize(self, t0: float) -> None:
+        """Set the initial state; non-feedthrough outputs must be valid at t0 on return."""
+
+    def compute_outputs(self, t: float) -> None:
+        """Refresh outputs with direct feedthrough from the current inputs (default: none)."""
+
+    def do_step(self, t: float, h: float) -> None:
+        """Advance from t to t+h with inputs held; leave y valid at t+h."""
+        raise NotImplementedError
+
+    def terminate(self) -> None:
+        """Release resources."""
+
+    # -- rollback --------------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        s = {a: copy.deepcopy(getattr(self, a)) for a in self.state_attrs}
+        s["u"], s["y"] = list(self.u), list(self.y)
+        return s
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        for a in self.state_attrs:
+            setattr(self, a, copy.deepcopy(state[a]))
+        self.u[:] = state["u"]
+        self.y[:] = state["y"]
+
+    # -- reference solver ------------------------------------------------------------------
+    def continuous(self) -> Continuous | None:
+        """The block's equations as an ODE, or None if it has no continuous form."""
+        return None
+
+    def __repr__(self):
+        return f"<{self.type_name} {self.name!r}>"

@@ -1,0 +1,38 @@
+"""The block registry: block types by name, found only in the library's own package.
+
+Every module of ``crawlerfeed.blocks`` is imported and each Block subclass with a
+``type_name`` is registered under it. A diagram can name only these types (or an FMU file),
+never an arbitrary import path.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from functools import lru_cache
+
+from .block import Block
+
+
+@lru_cache(maxsize=1)
+def block_types() -> dict[str, type[Block]]:
+    """All registered block types, by type name."""
+    from . import blocks as package
+
+    found: dict[str, type[Block]] = {}
+    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{package.__name__}.{info.name}")
+        for obj in vars(module).values():
+            if isinstance(obj, type) and issubclass(obj, Block) and obj.type_name:
+                if obj.__module__ != module.__name__:
+                    continue
+                if obj.type_name in found and found[obj.type_name] is not obj:
+                    raise RuntimeError(f"block type {obj.type_name!r} is defined twice")
+                found[obj.type_name] = obj
+    return found
+
+
+def get_block_type(name: str) -> type[Block] | None:
+    return block_types().get(name)

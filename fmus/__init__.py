@@ -1,0 +1,1 @@
+"""The FMU bridge: export of blocks and diagrams as FMUs, import of FMUs as diagram nodes."""

@@ -1,0 +1,1 @@
+"""Diagrams, parameter files and the paper's scenarios (YAML), shipped as package data."""
