@@ -36,6 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"crawlerfeed: {exc}" if "\n" not in str(exc) else str(exc), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into head and closed early
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("crawlerfeed: interrupted", file=sys.stderr)
         return 130

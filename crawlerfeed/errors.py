@@ -16,6 +16,8 @@ class Location:
         self.file, self.line, self.column = str(file), int(line), int(column)
 
     def __str__(self):
+        if self.line <= 0:  # not in a file, e.g. a command-line option
+            return self.file
         return f"{self.file}:{self.line}:{self.column}"
 
     def __repr__(self):

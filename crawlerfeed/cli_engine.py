@@ -1,0 +1,186 @@
+"""Engine subcommands: run, check, info, blocks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import DiagramError, UserError
+
+
+def _set_option(text: str) -> tuple[str, str]:
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise argparse.ArgumentTypeError(f"expected node.param=value, got {text!r}")
+    key, value = text.split("=", 1)
+    return key.strip(), value.strip()
+
+
+def _value(text: str):
+    """A --set value: a number, true/false, a YAML list, or a quantity string."""
+    import yaml
+
+    try:
+        v = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    return v if isinstance(v, (int, float, bool, list)) else text
+
+
+def add_diagram_options(p: argparse.ArgumentParser):
+    p.add_argument("diagram", help="the YAML diagram file")
+    p.add_argument("--set", dest="sets", action="append", default=[], type=_set_option,
+                   metavar="NODE.PARAM=VALUE", help="override a parameter, e.g. command.speed='2.5 mm/s'")
+
+
+def load(args, experiment=None):
+    from .diagram import load_diagram
+
+    overrides = {k: _value(v) for k, v in args.sets}
+    return load_diagram(args.diagram, overrides, experiment)
+
+
+def register(sub):
+    p = sub.add_parser("run", help="simulate a diagram", description="Simulate a diagram with the "
+                       "fixed-step master (or the monolithic stiff reference) and write the results.")
+    add_diagram_options(p)
+    p.add_argument("--stop", help="stop time, e.g. 6 or '6 s'")
+    p.add_argument("--step", help="communication step, e.g. 1e-4 or '0.1 ms'")
+    p.add_argument("--master", choices=("gauss-seidel", "jacobi"), help="master algorithm")
+    p.add_argument("--reference", action="store_true",
+                   help="solve the same equations as one ODE with scipy's stiff Radau solver instead")
+    p.add_argument("--out", metavar="FILE.csv", help="write the result table as CSV")
+    p.add_argument("--plot", metavar="FILE.png", help="plot the recorded signals")
+    p.add_argument("--signals", help="comma-separated signals to plot (default: all recorded)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("check", help="check a diagram without running it",
+                       description="Check a diagram: exit 0 when valid, 2 with the problems on stderr.")
+    add_diagram_options(p)
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("info", help="show nodes, ports, connections and execution order")
+    add_diagram_options(p)
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("blocks", help="list the block types with their ports and parameters")
+    p.add_argument("name", nargs="?", help="show only this block type")
+    p.set_defaults(func=cmd_blocks)
+
+
+def _seconds(text, what):
+    if text is None:
+        return None
+    from .units import UnitProblem, to_si
+
+    try:
+        return to_si(_value(text), "s")
+    except UnitProblem as exc:
+        raise UserError(f"--{what}: {exc}") from None
+
+
+def cmd_run(args) -> int:
+    from .master import SimulationError, simulate
+    from .reference import simulate_reference
+
+    stop, step = _seconds(args.stop, "stop"), _seconds(args.step, "step")
+    diagram = load(args, {"stop": stop, "step": step, "master": args.master})
+    status = 0
+    try:
+        if args.reference:
+            result = simulate_reference(diagram)
+        else:
+            result = simulate(diagram, progress=not args.quiet)
+    except SimulationError as exc:
+        result, status = exc.result, 1
+        print(f"crawlerfeed: {exc}", file=sys.stderr)
+    if args.out:
+        result.to_csv(args.out)
+    if args.plot:
+        from .plots import plot_signals
+
+        signals = [s.strip() for s in args.signals.split(",")] if args.signals else result.names
+        unknown = [s for s in signals if s not in result]
+        if unknown:
+            raise UserError(f"--signals: not recorded: {', '.join(unknown)}; recorded: {', '.join(result.names)}")
+        plot_signals(result, signals, args.plot, title=Path(args.diagram).name)
+    summary = {"diagram": str(diagram.path), "steps": result.meta["steps"], "stop": result.meta["stop"],
+               "step": None if args.reference else diagram.experiment.step if step is None else step,
+               "master": "reference" if args.reference else result.meta["master"],
+               "wall_s": round(result.meta["wall_s"], 6), "status": result.meta["status"],
+               "out": args.out, "plot": args.plot, "final": result.final()}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{summary['steps']} steps to t = {summary['stop']:g} s in {summary['wall_s']:.3f} s wall"
+              + (f"; results in {args.out}" if args.out else "") + (f"; plot in {args.plot}" if args.plot else ""))
+    return status
+
+
+def cmd_check(args) -> int:
+    try:
+        diagram = load(args)
+    except DiagramError as exc:
+        for line in exc.lines():
+            print(line, file=sys.stderr)
+        return 2
+    print(f"{diagram.path}: ok ({len(diagram.nodes)} nodes, {len(diagram.connections)} connections)")
+    return 0
+
+
+def _ports(vars_) -> str:
+    return ", ".join(f"{v.name} [{v.unit or 'any'}]" for v in vars_) or "-"
+
+
+def cmd_info(args) -> int:
+    d = load(args)
+    e = d.experiment
+    print(f"diagram {d.path}")
+    print(f"experiment: start {e.start:g} s, stop {e.stop:g} s, step {e.step:g} s, "
+          f"output every {e.record_every} step(s), master {e.master}")
+    print("nodes:")
+    for name in d.order:
+        node = d.nodes[name]
+        b = node.block
+        kind = f"fmu {node.fmu}" if node.fmu else node.type
+        print(f"  {name} ({kind})")
+        print(f"    inputs:  {_ports(b.inputs)}")
+        print(f"    outputs: {_ports(b.outputs)}")
+        ft = {o: deps for o, deps in b.feedthrough().items() if deps}
+        if ft:
+            print("    feedthrough: " + "; ".join(f"{o} <- {', '.join(deps)}" for o, deps in ft.items()))
+        for k, v in node.constant_inputs.items():
+            print(f"    input {k} held at {v:g}")
+    print("connections:")
+    for c in d.connections:
+        print(f"  {c}")
+    print("execution order: " + " -> ".join(d.order))
+    print("recorded: " + ", ".join(d.record))
+    return 0
+
+
+def cmd_blocks(args) -> int:
+    from .registry import block_types
+
+    types = block_types()
+    names = sorted(types)
+    if args.name:
+        if args.name not in types:
+            from .diagram import nearest
+
+            raise UserError(f"no block type {args.name!r}" + nearest(args.name, types))
+        names = [args.name]
+    for name in names:
+        cls = types[name]
+        print(f"{name}: {cls.description or (cls.__doc__ or '').strip().splitlines()[0]}")
+        if cls.INPUTS:
+            print(f"  inputs:  {_ports(cls.INPUTS)}")
+        if cls.OUTPUTS:
+            print(f"  outputs: {_ports(cls.OUTPUTS)}")
+        for v in cls.PARAMETERS:
+            default = "required" if v.start is None else f"default {v.start}"
+            print(f"  param {v.name} [{v.unit or '-'}] ({default}) {v.description}")
+    return 0

@@ -1,0 +1,249 @@
+"""The fixed-step co-simulation master.
+
+Communication step h, inputs held constant over a step (zero-order hold).
+
+- **Gauss-Seidel** (default): blocks in execution order (every direct-feedthrough source
+  before its user); each block takes its inputs from the latest values — outputs at t+h of the
+  blocks already stepped, at t of the others — then steps.
+- **Jacobi**: every block takes its inputs from the outputs at t, all step, then blocks with
+  direct feedthrough refresh those outputs in order with the inputs at t+h.
+
+The step loop is generated as Python source from the wiring (one line per connection and
+per block call, lists and bound methods as local variables), because a generic loop over
+connection objects costs several times more than the arithmetic of small blocks.
+Every recorded row also checks all outputs for NaN/Inf; a run that goes non-finite stops,
+names the block, the signal and the time, and keeps the rows recorded so far.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time as _time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .block import Block, BlockError
+from .diagram import Diagram, Experiment, MASTERS
+from .errors import UserError
+from .results import Result
+
+
+class SimulationError(UserError):
+    """The run stopped early; `result` holds the rows recorded before it stopped."""
+
+    def __init__(self, message: str, result: Result):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class _Plan:
+    blocks: list[Block]
+    names: list[str]
+    gathers: list[list[tuple[int, int, int]]]  # per block: (input index, source block, output index)
+    constants: list[list[tuple[int, float]]]
+    feedthrough: list[bool]
+
+
+def _plan(diagram: Diagram) -> _Plan:
+    names = list(diagram.order)
+    index = {n: i for i, n in enumerate(names)}
+    blocks = [diagram.nodes[n].block for n in names]
+    gathers: list[list[tuple[int, int, int]]] = [[] for _ in names]
+    for c in diagram.connections:
+        dst, src = index[c.dst], index[c.src]
+        gathers[dst].append((blocks[dst].input_index(c.dst_port), src, blocks[src].output_index(c.src_port)))
+    constants = []
+    for n, blk in zip(names, blocks):
+        consts = diagram.nodes[n].constant_inputs
+        constants.append([(blk.input_index(k), v) for k, v in consts.items()])
+    feedthrough = [any(deps for deps in b.feedthrough().values()) for b in blocks]
+    return _Plan(blocks, names, [sorted(g) for g in gathers], constants, feedthrough)
+
+
+def _signal_source(diagram: Diagram, plan: _Plan, signal: str) -> str:
+    node, port = signal.split(".", 1)
+    i = plan.names.index(node)
+    blk = plan.blocks[i]
+    outs = [v.name for v in blk.outputs]
+    if port in outs:
+        return f"y{i}[{outs.index(port)}]"
+    return f"u{i}[{[v.name for v in blk.inputs].index(port)}]"
+
+
+def _generate(diagram: Diagram, plan: _Plan, master: str, record: list[str]) -> str:
+    def gather(i):
+        return [f"        u{i}[{ii}] = y{s}[{oi}]" for ii, s, oi in plan.gathers[i]]
+
+    body: list[str] = []
+    if master == "gauss-seidel":
+        for i in range(len(plan.blocks)):
+            body += gather(i)
+            body.append(f"        step{i}(t, h)")
+    else:
+        for i in range(len(plan.blocks)):
+            body += gather(i)
+        for i in range(len(plan.blocks)):
+            body.append(f"        step{i}(t, h)")
+        body.append("        th = t + h")
+        for i in range(len(plan.blocks)):
+            if plan.feedthrough[i]:
+                body += gather(i)
+                body.append(f"        out{i}(th)")
+    outs = [f"y{i}[{j}]" for i, b in enumerate(plan.blocks) for j in range(len(b.outputs))]
+    row = ", ".join(["t0 + k * h"] + [_signal_source(diagram, plan, s) for s in record])
+    lines = ["def run(k, kend, every, t0, h, rec):"]
+    lines.append("    while k < kend:")
+    lines.append("        t = t0 + k * h")
+    lines += body or ["        pass"]
+    lines.append("        k += 1")
+    lines.append("        if k % every == 0:")
+    if outs:
+        lines.append("            s = " + " + ".join(outs))
+        lines.append("            if s - s != 0.0:")
+        lines.append("                return k, True")
+    lines.append(f"            rec(({row},))")
+    lines.append("    return k, False")
+    return "\n".join(lines)
+
+
+def _namespace(plan: _Plan) -> dict:
+    ns: dict = {}
+    for i, b in enumerate(plan.blocks):
+        ns[f"u{i}"], ns[f"y{i}"] = b.u, b.y
+        ns[f"step{i}"], ns[f"out{i}"] = b.do_step, b.compute_outputs
+    return ns
+
+
+def _experiment(diagram: Diagram, stop, step, master, output_interval) -> Experiment:
+    exp = replace(diagram.experiment)
+    if stop is not None:
+        exp.stop = float(stop)
+    if step is not None:
+        exp.step = float(step)
+    if output_interval is not None:
+        exp.output_interval = float(output_interval)
+    if master is not None:
+        exp.master = master
+    if exp.master not in MASTERS:
+        raise UserError(f"master {exp.master!r}: expected one of {', '.join(MASTERS)}")
+    if exp.step <= 0:
+        raise UserError(f"step must be positive, got {exp.step:g} s")
+    if exp.stop <= exp.start:
+        raise UserError(f"stop ({exp.stop:g} s) must be after start ({exp.start:g} s)")
+    n = (exp.stop - exp.start) / exp.step
+    if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        raise UserError(f"stop − start ({exp.stop - exp.start:g} s) is not a whole number of steps of {exp.step:g} s")
+    if exp.output_interval is not None and exp.output_interval < exp.step:
+        exp.output_interval = exp.step
+    return exp
+
+
+def _initialize(plan: _Plan, t0: float):
+    for i, b in enumerate(plan.blocks):
+        for ii, v in plan.constants[i]:
+            b.u[ii] = v
+    for i, b in enumerate(plan.blocks):
+        for ii, s, oi in plan.gathers[i]:
+            b.u[ii] = plan.blocks[s].y[oi]
+        b.initialize(t0)
+    for i, b in enumerate(plan.blocks):
+        for ii, s, oi in plan.gathers[i]:
+            b.u[ii] = plan.blocks[s].y[oi]
+        b.compute_outputs(t0)
+
+
+def _first_non_finite(plan: _Plan) -> str:
+    for name, b in zip(plan.names, plan.blocks):
+        for v, val in zip(b.outputs, b.y):
+            if not math.isfinite(val):
+                return f"{name}.{v.name} = {val}"
+    return "an output"
+
+
+def _failing_block(tb) -> str | None:
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("self")
+        if isinstance(obj, Block):
+            return obj.name
+        tb = tb.tb_next
+    return None
+
+
+def simulate(diagram: Diagram, stop: float | None = None, step: float | None = None,
+             master: str | None = None, output_interval: float | None = None,
+             progress: bool = False, chunk: int = 5000) -> Result:
+    """Run the diagram with the fixed-step master and return the recorded result table."""
+    exp = _experiment(diagram, stop, step, master, output_interval)
+    plan = _plan(diagram)
+    record = list(diagram.record)
+    source = _generate(diagram, plan, exp.master, record)
+    ns = _namespace(plan)
+    exec(compile(source, f"<master:{diagram.path.name}>", "exec"), ns)  # noqa: S102 - our own code
+    run = ns["run"]
+
+    t0, h, steps, every = exp.start, exp.step, exp.steps, exp.record_every
+    rows: list[tuple] = []
+    units = {s: diagram.port_unit(s) for s in record}
+    wall0 = _time.perf_counter()
+
+    def result(k: int, status: str) -> Result:
+        data = np.array(rows, dtype=float).reshape(len(rows), len(record) + 1)
+        meta = {"steps": k, "stop": t0 + k * h, "step": h, "master": exp.master,
+                "wall_s": _time.perf_counter() - wall0, "status": status,
+                "diagram": str(diagram.path)}
+        return Result(data[:, 0].copy(), {s: data[:, j + 1].copy() for j, s in enumerate(record)}, units, meta)
+
+    try:
+        _initialize(plan, t0)
+        rows.append(tuple([t0] + [_read(plan, s) for s in record]))
+    except (BlockError, UserError) as exc:
+        raise SimulationError(f"initialisation failed at t = {t0:g} s: {exc}", result(0, "failed")) from None
+
+    bar = _progress_bar(steps, progress)
+    k, bad = 0, False
+    try:
+        while k < steps and not bad:
+            k_before = k
+            try:
+                k, bad = run(k, min(steps, k + chunk), every, t0, h, rows.append)
+            except (BlockError, UserError, ArithmeticError, ValueError) as exc:
+                who = _failing_block(exc.__traceback__)
+                where = f" in node {who!r}" if who else ""
+                raise SimulationError(f"step failed{where} between t = {t0 + k_before * h:g} s and "
+                                      f"t = {t0 + min(steps, k_before + chunk) * h:g} s: {exc}",
+                                      result(k_before, "failed")) from None
+            if bar is not None:
+                bar.update(k - k_before)
+    finally:
+        if bar is not None:
+            bar.close()
+    if bad:
+        last = rows[-1][0] if rows else t0
+        raise SimulationError(f"non-finite value {_first_non_finite(plan)} at t = {t0 + k * h:.6g} s "
+                              f"(finite at t = {last:.6g} s); the {len(rows)} rows before are kept",
+                              result(k, "non-finite"))
+    for b in plan.blocks:
+        b.terminate()
+    return result(k, "ok")
+
+
+def _read(plan: _Plan, signal: str) -> float:
+    node, port = signal.split(".", 1)
+    b = plan.blocks[plan.names.index(node)]
+    outs = [v.name for v in b.outputs]
+    if port in outs:
+        return b.y[outs.index(port)]
+    return b.u[[v.name for v in b.inputs].index(port)]
+
+
+def _progress_bar(steps: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    # shown only when the run lasts longer than two seconds
+    return tqdm(total=steps, unit="step", unit_scale=True, delay=2.0, file=sys.stderr,
+                desc="simulating", leave=False, dynamic_ncols=True)
