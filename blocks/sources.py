@@ -136,7 +136,8 @@ class Table(_Source):
     type_name = "table"
     description = "linear interpolation in a CSV table (time,value)"
     PARAMETERS = (
-        param("path", None, None, "CSV file with columns time,value", kind="string", tunable=False),
+        # unit "path": the diagram loader resolves a relative name against the diagram's folder
+        param("path", "path", None, "CSV file with columns time,value", kind="string", tunable=False),
     )
 
     def setup(self) -> None:

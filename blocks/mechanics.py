@@ -1,0 +1,113 @@
+"""Generic translational mechanics: a point mass and a linear spring-damper.
+
+Sign convention: positions x and velocities v along one axis (m, m/s); a force is positive
+in +x. The spring-damper outputs the force on body 1 (body 2 receives -F).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+
+_EMPTY = np.zeros(0)
+
+
+def _real(block: Block, name: str) -> float:
+    value = block.p[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a finite number, got {value!r}")
+    return float(value)
+
+
+class Mass(Block):
+    """Point mass: m dv/dt = F, dx/dt = v  (m kg, F N, x m, v m/s).
+
+    Exact step for F held over h:  a = F/m;  x <- x + v h + a h^2/2;  v <- v + a h.
+    """
+
+    type_name = "mass"
+    description = "point mass driven by a force"
+    PARAMETERS = (
+        param("m", "kg", None, "mass"),
+        param("x0", "m", 0.0, "initial position"),
+        param("v0", "m/s", 0.0, "initial velocity"),
+    )
+    INPUTS = (inp("F", "N", description="net force on the mass"),)
+    OUTPUTS = (out("x", "m", description="position"), out("v", "m/s", description="velocity"))
+    state_attrs = ("x", "v")
+
+    def setup(self) -> None:
+        m = _real(self, "m")
+        if m <= 0.0:
+            raise BlockError(f"mass '{self.name}': m must be > 0 kg, got {m:g}")
+        self._inv_m = 1.0 / m
+        self._x0, self._v0 = _real(self, "x0"), _real(self, "v0")
+        self.x, self.v = self._x0, self._v0
+
+    def initialize(self, t0: float) -> None:
+        self.x, self.v = self._x0, self._v0
+        y = self.y
+        y[0] = self.x
+        y[1] = self.v
+
+    def do_step(self, t: float, h: float) -> None:
+        a = self.u[0] * self._inv_m
+        v = self.v
+        self.x = x = self.x + h * (v + 0.5 * a * h)
+        self.v = v = v + a * h
+        y = self.y
+        y[0] = x
+        y[1] = v
+
+    def continuous(self) -> Continuous:
+        inv_m = self._inv_m
+        return Continuous(np.array([self._x0, self._v0]),
+                          lambda t, s, u: np.array([s[1], u[0] * inv_m]),
+                          lambda t, s, u: (s[0], s[1]))
+
+
+class SpringDamper(Block):
+    """Linear spring-damper between bodies 1 and 2 (k N/m, c N*s/m, rest length L m):
+
+    F = k (x2 - x1 - L) + c (v2 - v1)  [N], the force on body 1 (body 2 gets -F).
+    No state; F depends directly on all four inputs.
+    """
+
+    type_name = "spring_damper"
+    description = "linear spring and damper between two bodies"
+    PARAMETERS = (
+        param("k", "N/m", None, "stiffness"),
+        param("c", "N*s/m", 0.0, "damping coefficient"),
+        param("length", "m", 0.0, "rest length (x2 - x1 at zero spring force)"),
+    )
+    INPUTS = (
+        inp("x1", "m", description="position of body 1"),
+        inp("v1", "m/s", description="velocity of body 1"),
+        inp("x2", "m", description="position of body 2"),
+        inp("v2", "m/s", description="velocity of body 2"),
+    )
+    OUTPUTS = (out("F", "N", description="force on body 1", depends_on=("x1", "v1", "x2", "v2")),)
+
+    def setup(self) -> None:
+        self._k, self._c, self._L = _real(self, "k"), _real(self, "c"), _real(self, "length")
+        if self._k < 0.0 or self._c < 0.0:
+            raise BlockError(f"spring_damper '{self.name}': k and c must be >= 0, got k={self._k:g} N/m, c={self._c:g} N*s/m")
+
+    def initialize(self, t0: float) -> None:
+        self.compute_outputs(t0)
+
+    def compute_outputs(self, t: float) -> None:
+        u = self.u
+        self.y[0] = self._k * (u[2] - u[0] - self._L) + self._c * (u[3] - u[1])
+
+    def do_step(self, t: float, h: float) -> None:
+        u = self.u
+        self.y[0] = self._k * (u[2] - u[0] - self._L) + self._c * (u[3] - u[1])
+
+    def continuous(self) -> Continuous:
+        k, c, L = self._k, self._c, self._L
+        return Continuous(_EMPTY, lambda t, x, u: _EMPTY,
+                          lambda t, x, u: (k * (u[2] - u[0] - L) + c * (u[3] - u[1]),))
