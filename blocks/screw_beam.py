@@ -1,0 +1,291 @@
+"""Ball-screw chain of the single drive: motor-A rotor, coupling, FE screw, nut, table.
+
+Also exposes ``rod_matrices`` (the bare rod with chosen end conditions) for validation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+
+
+def rod_element(l: float, EA: float, GJ: float, rhoA: float, rhoJ: float):
+    """Two-node rod element, DOF [u1, th1, u2, th2] (MODEL.md section 3): stiffness, consistent mass."""
+    ka, kt = EA / l, GJ / l
+    Ke = np.array([[ka, 0, -ka, 0], [0, kt, 0, -kt], [-ka, 0, ka, 0], [0, -kt, 0, kt]], float)
+    ma, mt = rhoA * l / 6.0, rhoJ * l / 6.0
+    Me = np.array([[2 * ma, 0, ma, 0], [0, 2 * mt, 0, mt], [ma, 0, 2 * ma, 0], [0, mt, 0, 2 * mt]], float)
+    return Ke, Me
+
+
+def rod_assemble(N: int, L: float, E: float, G: float, rho: float, d: float):
+    """Global K, M of a free-free rod of N equal elements; DOF order [u0, th0, u1, th1, ...]."""
+    A = math.pi * d * d / 4.0
+    Jp = math.pi * d ** 4 / 32.0
+    Ke, Me = rod_element(L / N, E * A, G * Jp, rho * A, rho * Jp)
+    n = 2 * (N + 1)
+    K = np.zeros((n, n))
+    M = np.zeros((n, n))
+    for e in range(N):
+        s = slice(2 * e, 2 * e + 4)
+        K[s, s] += Ke
+        M[s, s] += Me
+    return K, M
+
+
+def rod_matrices(N: int, L: float, E: float, G: float, rho: float, d: float,
+                 axial=("fixed", "free"), torsion=("fixed", "free")):
+    """Bare rod with end conditions ('fixed' | 'free') per end for each motion.
+
+    Returns (K, M, kept): the matrices with the fixed DOFs removed and the kept DOF indices.
+    """
+    K, M = rod_assemble(N, L, E, G, rho, d)
+    fixed = []
+    for bcs, off in ((axial, 0), (torsion, 1)):
+        for end, node in zip(bcs, (0, N)):
+            if end == "fixed":
+                fixed.append(2 * node + off)
+            elif end != "free":
+                raise ValueError(f"end condition must be 'fixed' or 'free', got {end!r}")
+    kept = [i for i in range(K.shape[0]) if i not in fixed]
+    return K[np.ix_(kept, kept)], M[np.ix_(kept, kept)], kept
+
+
+def zoh(A: np.ndarray, B: np.ndarray, h: float):
+    """Exact zero-order-hold discretisation: x+ = Phi x + Gamma u (expm of the augmented matrix)."""
+    n, m = B.shape
+    Z = np.zeros((n + m, n + m))
+    Z[:n, :n] = A
+    Z[:n, n:] = B
+    E = scipy.linalg.expm(Z * h)
+    return E[:n, :n], E[:n, n:]
+
+
+class ScrewBeam(Block):
+    """Screw single-drive mechanics: motor-A rotor + coupling + FE ball screw + nut + table.
+
+    DOF q = [theta_m, u_0, th_0, ..., u_N, th_N, x_t] (rad, m, rad, ..., m):
+    - rotor J_rotor (motor A's rotor inertia lives here, not in motor_loop: the rotor on the
+      coupling, sqrt(k_c/J_rotor) ~ 9.3e3 rad/s, must not cross a block boundary at h = 1e-4 s);
+    - coupling k_c, c_c between theta_m and th_0;
+    - screw: N two-node rod elements with axial u and torsion th, consistent mass
+      (MODEL.md section 3); fixed-end bearing k_b on u_0; support end gives no axial stiffness
+      (fixed-free axially), torsion free at the far end; structural damping of screw+bearing
+      as modal damping zeta on its elastic modes (its rigid rotation undamped);
+    - nut at x_nut (default L/2, the paper's assumption (1)), shape functions N1, N2 of the
+      element holding it: delta = x_t - u(x_nut) - r_A th(x_nut), r_A = lead/(2 pi);
+      F_nut = k_n delta + c_n d(delta)/dt acts +F_nut axially and +r_A F_nut as torque on the screw;
+    - table folded in (sqrt(k_n/m_t) ~ 3.7e3 rad/s must not cross a block boundary):
+      m_t x_t'' = -F_nut - F_friction + F_cut.
+    M q'' + C q'' + K q = B [torque, F_friction, F_cut]; linear time-invariant for a fixed nut.
+    do_step: exact ZOH discretisation x+ = Phi x + Gamma u (scipy expm, computed once per step
+    size), one matvec. nut_follows_table: the nut point moves with the table, re-discretised
+    (expm again) whenever the table travelled more than rediscretise_distance since the last one.
+    Initial state: at rest, all positions relative (x_table = 0). No direct feedthrough.
+    """
+
+    type_name = "screw_beam"
+    description = "Motor-A rotor, coupling, FE ball screw (axial+torsion), nut spring and table"
+    PARAMETERS = (
+        param("E", "Pa", 2.06e11, "Young's modulus of the screw"),
+        param("G", "Pa", 7.92e10, "shear modulus of the screw"),
+        param("rho", "kg/m^3", 7850.0, "density of the screw"),
+        param("d", "m", 0.025, "screw (root) diameter"),
+        param("lead", "m", 0.005, "screw lead p; r_A = p/(2 pi)"),
+        param("length", "m", 1.0, "screw length between bearings"),
+        param("n_elements", "1", 20, "number of rod elements N", kind="integer", tunable=False),
+        param("k_b", "N/m", 5e8, "fixed-end bearing axial stiffness"),
+        param("k_n", "N/m", 4e8, "nut axial stiffness"),
+        param("c_n", "N*s/m", 4.4e3, "nut damping"),
+        param("k_c", "N*m/rad", 1.5e4, "coupling torsional stiffness"),
+        param("c_c", "N*m*s/rad", 0.065, "coupling torsional damping"),
+        param("zeta", "1", 0.02, "modal damping ratio of screw + bearing"),
+        param("J_rotor", "kg*m^2", 1.74e-4, "rotor inertia of motor A"),
+        param("m_t", "kg", 30.0, "table (moving) mass"),
+        param("nut_position", "m", -1.0, "nut distance from the fixed end at x_table=0 (< 0: L/2)"),
+        param("nut_follows_table", None, False, "move the nut point with the table", kind="boolean",
+              tunable=False),
+        param("rediscretise_distance", "m", 0.01, "table travel that triggers re-discretisation"),
+    )
+    INPUTS = (
+        inp("torque", "N*m", description="motor torque on the rotor"),
+        inp("F_friction", "N", description="friction force on the table (acts as -F_friction)"),
+        inp("F_cut", "N", description="cutting / external force on the table"),
+    )
+    OUTPUTS = (
+        out("theta_m", "rad", description="rotor angle (motor encoder)"),
+        out("omega_m", "rad/s", description="rotor speed"),
+        out("x_table", "m", description="table position"),
+        out("v_table", "m/s", description="table velocity"),
+        out("F_nut", "N", description="nut force"),
+        out("theta_screw_end", "rad", description="screw angle at the free end"),
+    )
+    state_attrs = ("_xu", "_nut_x", "_nut_ref")
+
+    # ------------------------------------------------------------------ structure
+    def setup(self):
+        p = self.p
+        who = f"screw_beam '{self.name}'"
+        N = int(p["n_elements"])
+        if N < 1 or N != p["n_elements"]:
+            raise BlockError(f"{who}: n_elements must be a positive integer (got {p['n_elements']})")
+        for k in ("E", "G", "rho", "d", "lead", "length", "k_b", "k_n", "k_c", "J_rotor", "m_t",
+                  "rediscretise_distance"):
+            if not float(p[k]) > 0:
+                raise BlockError(f"{who}: {k} must be > 0 (got {p[k]})")
+        for k in ("c_n", "c_c", "zeta"):
+            if float(p[k]) < 0:
+                raise BlockError(f"{who}: {k} must be >= 0 (got {p[k]})")
+        self.N = N
+        self.L = float(p["length"])
+        self.r_A = float(p["lead"]) / (2.0 * math.pi)
+        x0 = float(p["nut_position"])
+        self.nut_x0 = 0.5 * self.L if x0 < 0 else x0
+        if self.nut_x0 > self.L:
+            raise BlockError(f"{who}: nut_position {x0} m lies beyond the screw length {self.L} m")
+        self.n = 2 * (N + 1) + 2              # DOFs
+        self.i_tab = self.n - 1
+        self.i_end = 2 * N + 2                # th_N (rotor at 0, node j: u at 1+2j, th at 2+2j)
+        self._build_fixed_parts()
+        self._nut_x = self.nut_x0
+        self._nut_ref = 0.0
+        self._cache = {}
+        self._h = self._last_nut = None
+        self._xu = np.zeros(2 * self.n + 3)
+        self._tmp = np.zeros(2 * self.n)
+        self._ybuf = np.zeros(6)
+
+    def _build_fixed_parts(self):
+        p, N, n = self.p, self.N, self.n
+        Kr, Mr = rod_assemble(N, self.L, float(p["E"]), float(p["G"]), float(p["rho"]), float(p["d"]))
+        Kr[0, 0] += float(p["k_b"])                          # fixed-end bearing on u_0
+        w2, V = scipy.linalg.eigh(Kr, Mr)
+        w = np.sqrt(np.clip(w2, 0.0, None))
+        elastic = w > 1e-6 * w.max()                         # drop the rigid screw rotation
+        Ve = V[:, elastic]
+        Cr = Mr @ Ve @ np.diag(2.0 * float(p["zeta"]) * w[elastic]) @ Ve.T @ Mr
+        M = np.zeros((n, n))
+        K = np.zeros((n, n))
+        C = np.zeros((n, n))
+        r = slice(1, n - 1)
+        M[r, r], K[r, r], C[r, r] = Mr, Kr, Cr
+        M[0, 0] = float(p["J_rotor"])
+        M[-1, -1] = float(p["m_t"])
+        cpl = np.zeros(n)
+        cpl[0], cpl[2] = 1.0, -1.0                           # theta_m - th_0
+        K += float(p["k_c"]) * np.outer(cpl, cpl)
+        C += float(p["c_c"]) * np.outer(cpl, cpl)
+        self.M, self.K0, self.C0 = M, K, C
+        Bf = np.zeros((n, 3))
+        Bf[0, 0] = 1.0                                       # torque on the rotor
+        Bf[-1, 1] = -1.0                                     # -F_friction on the table
+        Bf[-1, 2] = 1.0                                      # +F_cut on the table
+        self.Bf = Bf
+        self.Minv = np.linalg.inv(M)
+
+    def nut_vector(self, x_nut: float) -> np.ndarray:
+        """b with delta = b . q (linear shape functions of the element holding the nut)."""
+        N, l = self.N, self.L / self.N
+        x = min(max(x_nut, 0.0), self.L)
+        e = min(int(x / l), N - 1)
+        xi = (x - e * l) / l
+        b = np.zeros(self.n)
+        b[-1] = 1.0
+        for j, Nj in ((e, 1.0 - xi), (e + 1, xi)):
+            b[1 + 2 * j] -= Nj
+            b[2 + 2 * j] -= self.r_A * Nj
+        return b
+
+    def matrices(self, x_nut: float | None = None):
+        """(M, C, K, Bf, b) of the second-order system for the nut at x_nut."""
+        b = self.nut_vector(self._nut_x if x_nut is None else x_nut)
+        K = self.K0 + float(self.p["k_n"]) * np.outer(b, b)
+        C = self.C0 + float(self.p["c_n"]) * np.outer(b, b)
+        return self.M, C, K, self.Bf, b
+
+    def state_space(self, x_nut: float | None = None):
+        """(A, B, Cy): x' = A x + B u, y = Cy x with x = [q, q'] and the block's outputs."""
+        M, C, K, Bf, b = self.matrices(x_nut)
+        n = self.n
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -self.Minv @ K
+        A[n:, n:] = -self.Minv @ C
+        B = np.zeros((2 * n, 3))
+        B[n:] = self.Minv @ Bf
+        Cy = np.zeros((6, 2 * n))
+        Cy[0, 0] = 1.0
+        Cy[1, n] = 1.0
+        Cy[2, self.i_tab] = 1.0
+        Cy[3, n + self.i_tab] = 1.0
+        Cy[4, :n] = float(self.p["k_n"]) * b
+        Cy[4, n:] = float(self.p["c_n"]) * b
+        Cy[5, self.i_end] = 1.0
+        return A, B, Cy
+
+    def _discretise(self, h: float):
+        key = (h, self._nut_x)
+        d = self._cache.get(key)
+        if d is None:
+            A, B, Cy = self.state_space()
+            Phi, Gam = zoh(A, B, h)
+            d = (np.ascontiguousarray(np.hstack([Phi, Gam])), np.ascontiguousarray(Cy))
+            if len(self._cache) > 8:
+                self._cache.clear()
+            self._cache[key] = d
+        self._PG, self._Cy = d
+        self._h = h
+
+    # ------------------------------------------------------------------ life cycle
+    def initialize(self, t0):
+        self._xu[:] = 0.0
+        self._nut_x = self.nut_x0
+        self._nut_ref = 0.0
+        self._h = None
+        self._last_nut = None
+        A, B, self._Cy = self.state_space()
+        self._outputs()
+
+    def _outputs(self):
+        np.dot(self._Cy, self._xu[:2 * self.n], out=self._ybuf)
+        self.y[:] = self._ybuf.tolist()
+
+    def do_step(self, t, h):
+        if self.p["nut_follows_table"]:
+            xt = self._xu[self.i_tab]
+            if abs(xt - self._nut_ref) > self.p["rediscretise_distance"]:
+                self._nut_ref = float(xt)
+                self._nut_x = self.nut_x0 + self._nut_ref
+        if h != self._h or self._nut_x != self._last_nut:
+            self._discretise(h)
+            self._last_nut = self._nut_x
+        xu = self._xu
+        u = self.u
+        m = 2 * self.n
+        xu[m] = u[0]
+        xu[m + 1] = u[1]
+        xu[m + 2] = u[2]
+        np.dot(self._PG, xu, out=self._tmp)
+        xu[:m] = self._tmp
+        np.dot(self._Cy, self._tmp, out=self._ybuf)
+        self.y[:] = self._ybuf.tolist()
+
+    def set_state(self, state):
+        super().set_state(state)
+        self._h = None                      # nut position may differ: re-select the matrices
+
+    def continuous(self):
+        """ODE with the nut fixed at its initial point (nut_follows_table is not represented)."""
+        A, B, Cy = self.state_space(self.nut_x0)
+
+        def f(t, x, u):
+            return A @ x + B @ u
+
+        def g(t, x, u):
+            return Cy @ x
+
+        return Continuous(np.zeros(2 * self.n), f, g)
