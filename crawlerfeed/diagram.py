@@ -110,7 +110,11 @@ class Diagram:
 
 # ---------------------------------------------------------------------------------------------
 def nearest(word: str, candidates) -> str:
-    close = difflib.get_close_matches(word, list(candidates), n=3, cutoff=0.5)
+    """'; did you mean ...?' with the closest names (case-insensitive), or ''."""
+    by_lower = {}
+    for c in candidates:
+        by_lower.setdefault(str(c).lower(), str(c))
+    close = [by_lower[c] for c in difflib.get_close_matches(str(word).lower(), list(by_lower), n=3, cutoff=0.5)]
     return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
 
 
@@ -652,8 +656,12 @@ def _execution_order(nodes, connections, problems) -> list[str]:
             problems.add(None, "no block order satisfies the direct feedthrough of nodes "
                          + ", ".join(stuck) + " (split a block so that its outputs are ordered)")
             return []
-        order.append(ready[0])
-        done.add(ready[0])
+        # a block fed through its direct feedthrough goes as soon as its sources have stepped,
+        # so that the blocks stepped after it see values at t+h (Gauss-Seidel)
+        fed = [n for n in ready if before[n]]
+        pick = (fed or ready)[0]
+        order.append(pick)
+        done.add(pick)
     return order
 
 
