@@ -72,7 +72,7 @@ class _LinearSystem(Block):
 
     Fast paths (chosen in setup): n = 0 (static gain), single-input single-output with n = 1
     or n = 2 (plain Python floats), otherwise one numpy matvec per step on z = [x; u]:
-    x <- [Ad Bd] z, y <- [C D] z.
+    [x(t+h); y(t+h)] = G z with G = [[Ad, Bd], [C Ad, C Bd + D]]  (y = C x(t+h) + D u folded in).
     """
 
     state_attrs = ("x",)
@@ -129,7 +129,7 @@ class _LinearSystem(Block):
                 k = (Ad[0, 0], Ad[0, 1], Ad[1, 0], Ad[1, 1], Bd[0, 0], Bd[1, 0], C[0, 0], C[0, 1], D[0, 0])
             self._k = tuple(float(v) for v in k)  # plain floats: fast arithmetic, float outputs
         else:
-            self._M = np.hstack([Ad, Bd])
+            self._G = np.vstack([np.hstack([Ad, Bd]), np.hstack([C @ Ad, C @ Bd + D])])
 
     # -- n = 0: y = D u ----------------------------------------------------------------------
     def _out0(self, t, h=0.0):
@@ -182,9 +182,9 @@ class _LinearSystem(Block):
         z, n = self._z, self._n
         z[:n] = self.x
         z[n:] = self.u
-        self.x = x = self._M @ z
-        z[:n] = x
-        self.y[:] = (self._N @ z).tolist()
+        w = self._G @ z
+        self.x = w[:n]
+        self.y[:] = w[n:].tolist()
 
     def continuous(self) -> Continuous:
         A, B, C, D = self._A, self._B, self._C, self._D
