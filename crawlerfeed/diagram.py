@@ -265,6 +265,8 @@ def convert_parameter(var: Variable, raw: Any, base: Path) -> Any:
             raise UnitProblem(f"expected true or false, got {raw!r}")
         return raw
     if kind == "string":
+        if isinstance(raw, list) and all(isinstance(x, str) for x in raw):
+            return list(raw)  # a list of names (e.g. a recorder's signals)
         if not isinstance(raw, (str, int, float)) or isinstance(raw, bool):
             raise UnitProblem(f"expected a text value, got {raw!r}")
         text = str(raw)
