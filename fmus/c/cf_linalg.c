@@ -1,0 +1,147 @@
+/* Small dense linear algebra for the C models: products, LU solve and the matrix exponential. */
+#include <math.h>
+#include <string.h>
+#include "cf_linalg.h"
+
+void cf_matmul(int m, int k, int n, const double *A, const double *B, double *C) {
+    for (int i = 0; i < m; i++) {
+        double *c = C + (size_t)i * n;
+        for (int j = 0; j < n; j++) c[j] = 0.0;
+        for (int l = 0; l < k; l++) {
+            const double a = A[(size_t)i * k + l];
+            if (a == 0.0) continue;
+            const double *b = B + (size_t)l * n;
+            for (int j = 0; j < n; j++) c[j] += a * b[j];
+        }
+    }
+}
+
+void cf_matvec(int m, int n, const double *A, const double *x, double *y) {
+    for (int i = 0; i < m; i++) {
+        double s = 0.0;
+        const double *a = A + (size_t)i * n;
+        for (int j = 0; j < n; j++) s += a[j] * x[j];
+        y[i] = s;
+    }
+}
+
+int cf_lu(int n, double *A, int *piv) {
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double big = fabs(A[(size_t)k * n + k]);
+        for (int i = k + 1; i < n; i++) {
+            double v = fabs(A[(size_t)i * n + k]);
+            if (v > big) { big = v; p = i; }
+        }
+        piv[k] = p;
+        if (big == 0.0) return -1;
+        if (p != k)
+            for (int j = 0; j < n; j++) {
+                double t = A[(size_t)k * n + j];
+                A[(size_t)k * n + j] = A[(size_t)p * n + j];
+                A[(size_t)p * n + j] = t;
+            }
+        const double d = A[(size_t)k * n + k];
+        for (int i = k + 1; i < n; i++) {
+            double f = A[(size_t)i * n + k] / d;
+            A[(size_t)i * n + k] = f;
+            if (f == 0.0) continue;
+            for (int j = k + 1; j < n; j++) A[(size_t)i * n + j] -= f * A[(size_t)k * n + j];
+        }
+    }
+    return 0;
+}
+
+void cf_lu_solve(int n, const double *LU, const int *piv, int nrhs, double *B) {
+    for (int k = 0; k < n; k++)
+        if (piv[k] != k)
+            for (int j = 0; j < nrhs; j++) {
+                double t = B[(size_t)k * nrhs + j];
+                B[(size_t)k * nrhs + j] = B[(size_t)piv[k] * nrhs + j];
+                B[(size_t)piv[k] * nrhs + j] = t;
+            }
+    for (int i = 0; i < n; i++)          /* L y = b, unit diagonal */
+        for (int k = 0; k < i; k++) {
+            const double l = LU[(size_t)i * n + k];
+            if (l != 0.0)
+                for (int j = 0; j < nrhs; j++) B[(size_t)i * nrhs + j] -= l * B[(size_t)k * nrhs + j];
+        }
+    for (int i = n - 1; i >= 0; i--) {   /* U x = y */
+        for (int k = i + 1; k < n; k++) {
+            const double u = LU[(size_t)i * n + k];
+            if (u != 0.0)
+                for (int j = 0; j < nrhs; j++) B[(size_t)i * nrhs + j] -= u * B[(size_t)k * nrhs + j];
+        }
+        const double d = LU[(size_t)i * n + i];
+        for (int j = 0; j < nrhs; j++) B[(size_t)i * nrhs + j] /= d;
+    }
+}
+
+static double norm1(int n, const double *A) {
+    double best = 0.0;
+    for (int j = 0; j < n; j++) {
+        double s = 0.0;
+        for (int i = 0; i < n; i++) s += fabs(A[(size_t)i * n + j]);
+        if (s > best) best = s;
+    }
+    return best;
+}
+
+/* Pade coefficients b_0..b_m (Higham 2005, table 2.3) */
+static const double B3[] = {120., 60., 12., 1.};
+static const double B5[] = {30240., 15120., 3360., 420., 30., 1.};
+static const double B7[] = {17297280., 8648640., 1995840., 277200., 25200., 1512., 56., 1.};
+static const double B9[] = {17643225600., 8821612800., 2075673600., 302702400., 30270240.,
+                            2162160., 110880., 3960., 90., 1.};
+static const double B13[] = {64764752532480000., 32382376266240000., 7771770303897600.,
+                             1187353796428800., 129060195264000., 10559470521600.,
+                             670442572800., 33522128640., 1323241920., 40840800., 960960.,
+                             16380., 182., 1.};
+static const double THETA[] = {1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
+                               2.097847961257068e0, 5.371920351148152e0};
+
+int cf_expm(int n, const double *A, double *E, double *work, int *ipiv) {
+    const size_t nn = (size_t)n * n;
+    double *As = work, *A2 = work + nn, *A4 = work + 2 * nn, *A6 = work + 3 * nn;
+    double *U = work + 4 * nn, *V = work + 5 * nn, *T = work + 6 * nn, *P = work + 7 * nn;
+    const double nrm = norm1(n, A);
+    int s = 0, m = 13;
+    const double *b = B13;
+    if (nrm <= THETA[0]) { m = 3; b = B3; }
+    else if (nrm <= THETA[1]) { m = 5; b = B5; }
+    else if (nrm <= THETA[2]) { m = 7; b = B7; }
+    else if (nrm <= THETA[3]) { m = 9; b = B9; }
+    else if (nrm > THETA[4]) s = (int)ceil(log2(nrm / THETA[4]));
+    const double scale = ldexp(1.0, -s);
+    for (size_t i = 0; i < nn; i++) As[i] = A[i] * scale;
+    cf_matmul(n, n, n, As, As, A2);
+    memset(T, 0, nn * sizeof(double));   /* T = odd sum (before the final A), V = even sum */
+    memset(V, 0, nn * sizeof(double));
+    if (m == 13) {
+        cf_matmul(n, n, n, A2, A2, A4);
+        cf_matmul(n, n, n, A2, A4, A6);
+        for (size_t i = 0; i < nn; i++) P[i] = b[13] * A6[i] + b[11] * A4[i] + b[9] * A2[i];
+        cf_matmul(n, n, n, A6, P, T);
+        for (size_t i = 0; i < nn; i++) T[i] += b[7] * A6[i] + b[5] * A4[i] + b[3] * A2[i];
+        for (size_t i = 0; i < nn; i++) P[i] = b[12] * A6[i] + b[10] * A4[i] + b[8] * A2[i];
+        cf_matmul(n, n, n, A6, P, V);
+        for (size_t i = 0; i < nn; i++) V[i] += b[6] * A6[i] + b[4] * A4[i] + b[2] * A2[i];
+    } else {
+        /* powers A2^k, k = 1..m/2, accumulated */
+        memcpy(P, A2, nn * sizeof(double));
+        for (int k = 1; 2 * k <= m; k++) {
+            if (k > 1) { cf_matmul(n, n, n, P, A2, A4); memcpy(P, A4, nn * sizeof(double)); }
+            for (size_t i = 0; i < nn; i++) { T[i] += b[2 * k + 1] * P[i]; V[i] += b[2 * k] * P[i]; }
+        }
+    }
+    for (int i = 0; i < n; i++) { T[(size_t)i * n + i] += b[1]; V[(size_t)i * n + i] += b[0]; }
+    cf_matmul(n, n, n, As, T, U);
+    for (size_t i = 0; i < nn; i++) { P[i] = V[i] - U[i]; E[i] = V[i] + U[i]; }
+    if (cf_lu(n, P, ipiv)) return -1;
+    cf_lu_solve(n, P, ipiv, n, E);
+    for (int k = 0; k < s; k++) {
+        cf_matmul(n, n, n, E, E, T);
+        memcpy(E, T, nn * sizeof(double));
+    }
+    return 0;
+}

@@ -1,0 +1,51 @@
+/* The C model interface shared by every block model (the counterpart of crawlerfeed/block.py).
+ *
+ * A model supplies a cf_type: its parameter names (in the Python block's declaration order),
+ * the size of its work memory, and setup / initialize / outputs / do_step with exactly the
+ * numerical algorithm of the Python block. Everything a model keeps between calls lives in
+ * n->w (doubles only), so that the generic layer captures and restores the whole FMU state
+ * by copying one array (FMI get/setFMUstate).
+ *
+ * Parameters arrive in SI as doubles: a real, integer or boolean parameter is one value
+ * CF_P(n, i); a real_array parameter is CF_PLEN(n, i) values at CF_PA(n, i); a string
+ * parameter is CF_S(n, i). Inputs n->u[0..nu-1] and outputs n->y[0..ny-1] follow the order
+ * of the Python instance's ports.
+ */
+#ifndef CF_MODEL_H
+#define CF_MODEL_H
+
+#include <stddef.h>
+
+typedef struct cf_node cf_node;
+
+typedef struct cf_type {
+    const char *name;                          /* the block's type_name */
+    const char *const *params;                 /* parameter names, NULL-terminated */
+    size_t (*work_size)(const cf_node *n);     /* doubles of state and work memory */
+    int (*setup)(cf_node *n);                  /* check parameters, build data; 0 = ok */
+    void (*initialize)(cf_node *n, double t0); /* initial state; outputs valid at t0 */
+    void (*outputs)(cf_node *n, double t);     /* direct-feedthrough outputs; NULL if none */
+    int (*do_step)(cf_node *n, double t, double h); /* advance t -> t+h; 0 = ok */
+} cf_type;
+
+struct cf_node {
+    const cf_type *type;
+    const char *name;
+    double *p;
+    const int *poff, *plen;
+    const char *const *s;
+    double *u, *y, *w;
+    int nu, ny;
+    char *err;            /* message buffer of the instance */
+    size_t errlen;
+};
+
+#define CF_P(n, i) ((n)->p[(n)->poff[i]])
+#define CF_PA(n, i) (&(n)->p[(n)->poff[i]])
+#define CF_PLEN(n, i) ((n)->plen[i])
+#define CF_S(n, i) ((n)->s[i])
+
+/* Record an error message for the user (printf style); returns -1 for `return cf_fail(...)`. */
+int cf_fail(cf_node *n, const char *fmt, ...);
+
+#endif

@@ -1,0 +1,62 @@
+/* C model of blocks/control.py (pi and pid share it; pi has kd = 0):
+ * v = kp e + ki xi + kdT (e - xf), kdT = kd/Tf;  u = clamp(v, u_min, u_max);
+ * step: xi <- xi + e h unless clamped (decided from v at t); xf <- e + (xf - e) exp(-h/Tf).
+ * work: xi, xf, h of the cached decay, decay, kdT */
+#include <math.h>
+#include "cf_model.h"
+
+enum { KP, KI, KD, TF, UMIN, UMAX, I0 };
+static const char *const controller_params[] = {"kp", "ki", "kd", "Tf", "u_min", "u_max", "i0", NULL};
+static size_t ctl_work(const cf_node *n) { (void)n; return 5; }
+static int ctl_setup(cf_node *n) {
+    for (int i = 0; controller_params[i]; i++)
+        if (isnan(CF_P(n, i))) return cf_fail(n, "parameter '%s' must be a number, got nan", controller_params[i]);
+    if (!isfinite(CF_P(n, KP))) return cf_fail(n, "parameter 'kp' must be finite");
+    if (!isfinite(CF_P(n, KI))) return cf_fail(n, "parameter 'ki' must be finite");
+    if (!isfinite(CF_P(n, I0))) return cf_fail(n, "parameter 'i0' must be finite");
+    if (CF_P(n, UMIN) > CF_P(n, UMAX))
+        return cf_fail(n, "u_min (%g) must not exceed u_max (%g)", CF_P(n, UMIN), CF_P(n, UMAX));
+    const double kd = CF_P(n, KD), Tf = CF_P(n, TF);
+    if (kd != 0.0) {
+        if (!(Tf > 0.0 && isfinite(Tf)))
+            return cf_fail(n, "the derivative filter time constant Tf must be > 0 s when kd != 0, got %g", Tf);
+        if (!isfinite(kd)) return cf_fail(n, "parameter 'kd' must be finite");
+        n->w[4] = kd / Tf;
+    } else {
+        n->w[4] = 0.0;
+    }
+    n->w[2] = NAN; n->w[3] = 0.0;
+    return 0;
+}
+static void ctl_out(cf_node *n, double t) {
+    (void)t;
+    const double e = n->u[0], lo = CF_P(n, UMIN), hi = CF_P(n, UMAX);
+    const double v = CF_P(n, KP) * e + CF_P(n, KI) * n->w[0] + n->w[4] * (e - n->w[1]);
+    n->y[0] = v < lo ? lo : (v > hi ? hi : v);
+}
+static void ctl_init(cf_node *n, double t0) {
+    n->w[0] = CF_P(n, I0); n->w[1] = 0.0;
+    ctl_out(n, t0);
+}
+static int ctl_step(cf_node *n, double t, double h) {
+    (void)t;
+    const double e = n->u[0];
+    const double kp = CF_P(n, KP), ki = CF_P(n, KI), kdT = n->w[4], lo = CF_P(n, UMIN), hi = CF_P(n, UMAX);
+    double xi = n->w[0], xf = n->w[1];
+    double v = kp * e + ki * xi + kdT * (e - xf);
+    const double kie = ki * e;
+    if (!((v >= hi && kie > 0.0) || (v <= lo && kie < 0.0))) {
+        xi += e * h;
+        n->w[0] = xi;
+    }
+    if (CF_P(n, KD) != 0.0) {
+        if (h != n->w[2]) { n->w[2] = h; n->w[3] = exp(-h / CF_P(n, TF)); }
+        xf = e + (xf - e) * n->w[3];
+        n->w[1] = xf;
+    }
+    v = kp * e + ki * xi + kdT * (e - xf);
+    n->y[0] = v < lo ? lo : (v > hi ? hi : v);
+    return 0;
+}
+const cf_type cf_type_controller = {"controller", controller_params, ctl_work, ctl_setup, ctl_init,
+                                    ctl_out, ctl_step};

@@ -1,0 +1,134 @@
+"""The C ports of the block library: which C model a block type uses, and how an instance's
+parameters are packed for it.
+
+Each C model (``c/models/*.c``) declares ``static const char *const <cname>_params[]`` with its
+parameter names; by default these are the Python block's PARAMETERS in declaration order and
+the values are ``block.p`` (reals, integers and booleans as one double, real arrays flattened).
+Blocks whose C form needs other data (a string of signs, a CSV table, realised matrices)
+have a packing function here. ``check_c_model`` compares the packed names with the C source so
+that a C model that fell out of step with its Python block is refused at export time.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from crawlerfeed.block import Block
+from crawlerfeed.errors import UserError
+
+C_DIR = Path(__file__).resolve().parent / "c"
+MODELS_DIR = C_DIR / "models"
+
+
+class ExportError(UserError):
+    """A block or diagram that cannot be exported as an FMU."""
+
+
+Packed = list[tuple[str, Any]]  # (C parameter name, float | list[float] | str)
+
+
+@dataclass(frozen=True)
+class CModel:
+    cname: str            # the C type is cf_type_<cname>
+    source: str           # file in c/models/
+    pack: Callable[[Block], Packed] | None = None  # None: default packing
+
+
+def _flat(value) -> list[float]:
+    return [float(v) for v in np.asarray(value, dtype=float).ravel()]
+
+
+def pack_default(block: Block) -> Packed:
+    out: Packed = []
+    for v in block.PARAMETERS:
+        val = block.p[v.name]
+        if v.kind == "string":
+            out.append((v.name, str(val)))
+        elif v.kind == "real_array":
+            out.append((v.name, _flat(val if val is not None else [])))
+        else:
+            out.append((v.name, float(val)))
+    return out
+
+
+def _pack_sum(block: Block) -> Packed:
+    return [("signs", list(block._signs))]
+
+
+def _pack_table(block: Block) -> Packed:
+    return [("times", list(block._t)), ("values", list(block._v))]
+
+
+def _pack_lti(block: Block) -> Packed:
+    A, B, C, D = block._A, block._B, block._C, block._D
+    return [("n", float(block._n)), ("m", float(block._m)), ("p", float(block._p)),
+            ("A", _flat(A)), ("B", _flat(B)), ("C", _flat(C)), ("D", _flat(D)), ("x0", _flat(block._x0))]
+
+
+def _pack_controller(block: Block) -> Packed:
+    p = block.p
+    return [("kp", float(p["kp"])), ("ki", float(p["ki"])), ("kd", float(p.get("kd", 0.0))),
+            ("Tf", float(p.get("Tf", 0.0))), ("u_min", float(p["u_min"])), ("u_max", float(p["u_max"])),
+            ("i0", float(p["i0"]))]
+
+
+C_MODELS: dict[str, CModel] = {
+    "gain": CModel("gain", "signal_math.c"),
+    "sum": CModel("sum", "signal_math.c", _pack_sum),
+    "product": CModel("product", "signal_math.c"),
+    "saturation": CModel("saturation", "signal_math.c"),
+    "dead_zone": CModel("dead_zone", "signal_math.c"),
+    "constant": CModel("constant", "sources.c"),
+    "step": CModel("step", "sources.c"),
+    "ramp": CModel("ramp", "sources.c"),
+    "sine": CModel("sine", "sources.c"),
+    "table": CModel("table", "sources.c", _pack_table),
+    "integrator": CModel("integrator", "linear.c"),
+    "state_space": CModel("lti", "linear.c", _pack_lti),
+    "transfer_function": CModel("lti", "linear.c", _pack_lti),
+    "mass": CModel("mass", "mechanics.c"),
+    "spring_damper": CModel("spring_damper", "mechanics.c"),
+    "pi": CModel("controller", "control.c", _pack_controller),
+    "pid": CModel("controller", "control.c", _pack_controller),
+    "lugre": CModel("lugre", "lugre.c"),
+}
+
+
+def c_model_for(block: Block) -> CModel:
+    m = C_MODELS.get(block.type_name)
+    if m is None:
+        raise ExportError(f"block type '{block.type_name}' (node '{block.name}') has no C model, so it cannot be "
+                          f"exported as an FMU; C models exist for: {', '.join(sorted(C_MODELS))}")
+    return m
+
+
+@lru_cache(maxsize=None)
+def c_param_names(source: str, cname: str) -> tuple[str, ...]:
+    text = (MODELS_DIR / source).read_text()
+    m = re.search(r"static\s+const\s+char\s*\*\s*const\s+%s_params\[\]\s*=\s*\{([^}]*)\}" % re.escape(cname), text)
+    if not m:
+        raise ExportError(f"C model {source} does not declare {cname}_params[]")
+    return tuple(re.findall(r'"([^"]*)"', m.group(1)))
+
+
+def pack(block: Block) -> tuple[CModel, Packed]:
+    """The C model of a block and its packed parameter values, checked against the C source."""
+    cm = c_model_for(block)
+    packed = (cm.pack or pack_default)(block)
+    names = tuple(n for n, _ in packed)
+    expected = c_param_names(cm.source, cm.cname)
+    if names != expected:
+        raise ExportError(f"the C model '{cm.cname}' ({cm.source}) expects parameters {list(expected)} but block "
+                          f"type '{block.type_name}' provides {list(names)}: the C port is out of date")
+    for n, v in packed:
+        vals = v if isinstance(v, list) else ([] if isinstance(v, str) else [v])
+        if any(math.isnan(x) for x in vals):
+            raise ExportError(f"node '{block.name}': parameter '{n}' is NaN")
+    return cm, packed
