@@ -1,0 +1,216 @@
+"""Servo drive + PMSM (DC-equivalent, i_d = 0) with its position / velocity / current cascade."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+
+
+class MotorLoop(Block):
+    """Cascade-controlled PMSM in DC-equivalent form (i_d = 0); used for motor A and motor B.
+
+    w* = K_pp (theta_ref - theta_fb) + omega_ff                   position P [rad/s]
+    i* = K_vp (w* - w) + K_vi q_v,   q_v' = w* - w,  K_vi = K_vp/T_i   velocity PI [A]
+         |i*| <= i_max (q_v frozen while limited: conditional-integration anti-windup)
+    u  = K_cp (i* - i) + K_ci q_i,   q_i' = i* - i                 current PI [V]
+         |u| <= U_dc/sqrt(3) (q_i frozen while limited)
+    L i' = u - R i - K_e w                                         armature [A]
+    torque = K_t i - T_c tanh(w/omega_s)      motor torque minus its smoothed Coulomb friction
+    with w = omega_fb. T_c/omega_s * h / J_rotor < 2 keeps the explicit friction feedback stable
+    (0.05/0.05 * 1e-4/1.74e-4 = 0.57 with the default values).
+
+    The rotor inertia is NOT integrated here: the rotor sits on the coupling spring
+    (sqrt(k_c/J_m) ~ 9.3e3 rad/s) which must not cross a block boundary at h = 1e-4 s, so
+    J_rotor is a parameter of the mechanical block the torque drives (screw_beam,
+    crawler_belt); theta_fb/omega_fb come back from it. Position command and feedback are
+    ports: semi-closed loop (motor encoder) or full-closed loop (table scale through a gain
+    1/r) is a wiring choice in the diagram.
+
+    Integration: with the inputs held, the states [q_v, q_i, i] obey a linear ODE in each of
+    four modes (current-reference limit on/off x voltage limit on/off). do_step uses the exact
+    ZOH discretisation of the active mode (scipy expm, cached per step size): one full step if
+    no limit is active at either end of the step, otherwise n_sub sub-steps with the mode
+    re-chosen at the start of each sub-step. Exact (to rounding) in the linear regime at any
+    h, so the 1 kHz current loop is resolved at h = 1e-4 s.
+    """
+
+    type_name = "motor_loop"
+    description = "PMSM servo (DC-equivalent) with position P, velocity PI, current PI, limits"
+    PARAMETERS = (
+        param("K_pp", "1/s", 2.0, "position loop gain"),
+        param("K_vp", "A*s/rad", 0.098, "velocity loop proportional gain"),
+        param("T_i", "s", 0.01, "velocity loop integral time (0: no integral action)"),
+        param("K_cp", "V/A", 30.1, "current loop proportional gain"),
+        param("K_ci", "V/(A*s)", 4235.0, "current loop integral gain"),
+        param("i_max", "A", 15.0, "current reference limit"),
+        param("U_dc", "V", 310.0, "DC-bus voltage; |u| <= U_dc/sqrt(3)"),
+        param("R", "ohm", 0.674, "armature resistance"),
+        param("L", "H", 4.79e-3, "armature inductance"),
+        param("K_t", "N*m/A", 0.636, "torque constant"),
+        param("K_e", "V*s/rad", 0.636, "back-EMF constant"),
+        param("T_c", "N*m", 0.05, "Coulomb friction torque of the motor"),
+        param("omega_s", "rad/s", 0.05, "smoothing speed of the Coulomb torque (tanh)"),
+        param("n_sub", "1", 8, "sub-steps per step while a limit is active", kind="integer"),
+    )
+    INPUTS = (
+        inp("theta_ref", "rad", description="position command"),
+        inp("theta_fb", "rad", description="position feedback"),
+        inp("omega_fb", "rad/s", description="speed feedback (motor speed)"),
+        inp("omega_ff", "rad/s", description="speed feedforward"),
+    )
+    OUTPUTS = (
+        out("torque", "N*m", description="K_t i minus Coulomb friction torque", depends_on=("omega_fb",)),
+        out("current", "A", description="armature current i"),
+        out("voltage", "V", description="armature voltage u (limited)",
+            depends_on=("theta_ref", "theta_fb", "omega_fb", "omega_ff")),
+        out("omega_ref", "rad/s", description="speed reference w*",
+            depends_on=("theta_ref", "theta_fb", "omega_ff")),
+    )
+    state_attrs = ("q_v", "q_i", "i")
+
+    def setup(self):
+        p = self.p
+        who = f"motor_loop '{self.name}'"
+        for k in ("K_vp", "K_cp", "i_max", "U_dc", "R", "L", "K_t", "omega_s"):
+            if not float(p[k]) > 0:
+                raise BlockError(f"{who}: {k} must be > 0 (got {p[k]})")
+        for k in ("K_pp", "T_i", "K_ci", "K_e", "T_c"):
+            if float(p[k]) < 0:
+                raise BlockError(f"{who}: {k} must be >= 0 (got {p[k]})")
+        if int(p["n_sub"]) < 1:
+            raise BlockError(f"{who}: n_sub must be >= 1 (got {p['n_sub']})")
+        self.K_pp, self.K_vp = float(p["K_pp"]), float(p["K_vp"])
+        self.K_vi = self.K_vp / float(p["T_i"]) if float(p["T_i"]) > 0 else 0.0
+        self.K_cp, self.K_ci = float(p["K_cp"]), float(p["K_ci"])
+        self.i_max, self.U = float(p["i_max"]), float(p["U_dc"]) / math.sqrt(3.0)
+        self.R_, self.L_ = float(p["R"]), float(p["L"])
+        self.K_t, self.K_e = float(p["K_t"]), float(p["K_e"])
+        self.T_c, self.w_s = float(p["T_c"]), float(p["omega_s"])
+        self.n_sub = int(p["n_sub"])
+        self._cache = {}
+        self._h = None
+        self.q_v = self.q_i = self.i = 0.0
+
+    # -- the four linear modes: x = [q_v, q_i, i], w = [e, i_lim, u_lim, omega] --------------
+    def mode_matrices(self, isat: bool, usat: bool):
+        Kvp, Kvi, Kcp, Kci, R, L, Ke = (self.K_vp, self.K_vi, self.K_cp, self.K_ci, self.R_,
+                                        self.L_, self.K_e)
+        A = np.zeros((3, 3))
+        B = np.zeros((3, 4))
+        # i* = (Kvp e + Kvi q_v) or i_lim
+        istar_x = np.array([0.0, 0.0, 0.0]) if isat else np.array([Kvi, 0.0, 0.0])
+        istar_w = np.array([0.0, 1.0, 0.0, 0.0]) if isat else np.array([Kvp, 0.0, 0.0, 0.0])
+        if not isat:
+            B[0, 0] = 1.0                                   # q_v' = e
+        if not usat:
+            A[1] = istar_x
+            A[1, 2] -= 1.0                                  # q_i' = i* - i
+            B[1] = istar_w
+            ux = Kcp * istar_x + np.array([0.0, Kci, -Kcp])
+            uw = Kcp * istar_w
+        else:
+            ux = np.zeros(3)
+            uw = np.array([0.0, 0.0, 1.0, 0.0])
+        A[2] = ux / L
+        A[2, 2] -= R / L
+        B[2] = uw / L
+        B[2, 3] -= Ke / L
+        return A, B
+
+    def _discretise(self, h):
+        d = self._cache.get(h)
+        if d is None:
+            d = {}
+            for hh in (h, h / self.n_sub):
+                for isat in (False, True):
+                    for usat in (False, True):
+                        A, B = self.mode_matrices(isat, usat)
+                        Z = np.zeros((7, 7))
+                        Z[:3, :3], Z[:3, 3:] = A, B
+                        E = scipy.linalg.expm(Z * hh)
+                        d[(hh == h, isat, usat)] = tuple(tuple(float(v) for v in row) for row in E[:3])
+            self._cache[h] = d
+        self._d = d
+        self._h = h
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def initialize(self, t0):
+        self.q_v = self.q_i = self.i = 0.0
+        self._h = None
+        self.compute_outputs(t0)
+
+    def _limits(self, e, q_v, q_i, i):
+        """(isat, i_lim, usat, u_lim) for the state and held error e."""
+        ist = self.K_vp * e + self.K_vi * q_v
+        isat = abs(ist) > self.i_max
+        if isat:
+            ist = math.copysign(self.i_max, ist)
+        u = self.K_cp * (ist - i) + self.K_ci * q_i
+        usat = abs(u) > self.U
+        if usat:
+            u = math.copysign(self.U, u)
+        return isat, ist, usat, u
+
+    @staticmethod
+    def _apply(P, x0, x1, x2, w0, w1, w2, w3):
+        r0, r1, r2 = P
+        return (r0[0] * x0 + r0[1] * x1 + r0[2] * x2 + r0[3] * w0 + r0[4] * w1 + r0[5] * w2 + r0[6] * w3,
+                r1[0] * x0 + r1[1] * x1 + r1[2] * x2 + r1[3] * w0 + r1[4] * w1 + r1[5] * w2 + r1[6] * w3,
+                r2[0] * x0 + r2[1] * x1 + r2[2] * x2 + r2[3] * w0 + r2[4] * w1 + r2[5] * w2 + r2[6] * w3)
+
+    def compute_outputs(self, t):
+        u = self.u
+        w_ref = self.K_pp * (u[0] - u[1]) + u[3]
+        w = u[2]
+        isat, ist, usat, volt = self._limits(w_ref - w, self.q_v, self.q_i, self.i)
+        y = self.y
+        y[0] = self.K_t * self.i - self.T_c * math.tanh(w / self.w_s)
+        y[1] = self.i
+        y[2] = volt
+        y[3] = w_ref
+
+    def do_step(self, t, h):
+        if h != self._h:
+            self._discretise(h)
+        u = self.u
+        w = u[2]
+        e = self.K_pp * (u[0] - u[1]) + u[3] - w
+        q_v, q_i, i = self.q_v, self.q_i, self.i
+        isat, ist, usat, volt = self._limits(e, q_v, q_i, i)
+        done = False
+        if not (isat or usat):
+            x = self._apply(self._d[(True, False, False)], q_v, q_i, i, e, ist, volt, w)
+            isat1, _, usat1, _ = self._limits(e, *x)
+            if not (isat1 or usat1):
+                q_v, q_i, i = x
+                done = True
+        if not done:
+            d = self._d
+            for _ in range(self.n_sub):
+                isat, ist, usat, volt = self._limits(e, q_v, q_i, i)
+                q_v, q_i, i = self._apply(d[(False, isat, usat)], q_v, q_i, i, e, ist, volt, w)
+        self.q_v, self.q_i, self.i = q_v, q_i, i
+        self.compute_outputs(t + h)
+
+    def continuous(self):
+        """ODE of [q_v, q_i, i] with the limits as saturations and conditional integration."""
+
+        def f(t, x, u):
+            w = u[2]
+            e = self.K_pp * (u[0] - u[1]) + u[3] - w
+            isat, ist, usat, volt = self._limits(e, x[0], x[1], x[2])
+            return np.array([0.0 if isat else e,
+                             0.0 if usat else ist - x[2],
+                             (volt - self.R_ * x[2] - self.K_e * w) / self.L_])
+
+        def g(t, x, u):
+            w = u[2]
+            w_ref = self.K_pp * (u[0] - u[1]) + u[3]
+            isat, ist, usat, volt = self._limits(w_ref - w, x[0], x[1], x[2])
+            return [self.K_t * x[2] - self.T_c * math.tanh(w / self.w_s), x[2], volt, w_ref]
+
+        return Continuous(np.zeros(3), f, g)
