@@ -12,6 +12,7 @@ from .errors import UserError
 
 COMMAND_MODULES = (
     "crawlerfeed.cli_engine",
+    "crawlerfeed.cli_analysis",
 )
 
 

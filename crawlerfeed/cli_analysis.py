@@ -1,0 +1,100 @@
+"""Analysis subcommands: critical-speed (bisection on the feed speed) and reproduce (the
+paper's figures and the R1–R6 report). Parsing and printing only; the logic lives in
+crawlerfeed.critical_speed and crawlerfeed.reproduce."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from .cli_engine import _value, add_diagram_options
+from .errors import UserError
+
+
+def _speed(text: str, what: str) -> float:
+    """A speed option: a bare number is in mm/s, or a quantity such as '2.5 mm/s'."""
+    from .units import UnitProblem, to_si
+
+    v = _value(text)
+    try:
+        return to_si(v, "mm/s") if isinstance(v, (int, float)) else to_si(v, "m/s")
+    except UnitProblem as exc:
+        raise UserError(f"--{what}: {exc}") from None
+
+
+def _jobs(text) -> int:
+    n = int(text)
+    if n < 1:
+        raise UserError("--jobs must be at least 1")
+    return n
+
+
+def register(sub):
+    p = sub.add_parser(
+        "critical-speed", help="find the critical creeping speed by bisection",
+        description="Bisection on the commanded feed speed: each speed is simulated from rest and judged "
+        "creeping when the ripple (max v - min v)/V over the last half of the run exceeds 0.05 or the "
+        "table stops. Speeds are in mm/s unless a unit is given. Runs go in parallel on the cores.")
+    add_diagram_options(p)
+    p.add_argument("--lo", default="0.5", help="a creeping speed (default 0.5 mm/s)")
+    p.add_argument("--hi", default="5", help="a smooth speed (default 5 mm/s)")
+    p.add_argument("--tol", default="0.02", help="final bracket width (default 0.02 mm/s)")
+    p.add_argument("--param", default="command.speed", help="the speed parameter (default command.speed)")
+    p.add_argument("--signal", default="screw.v_table", help="the judged velocity (default screw.v_table)")
+    p.add_argument("--stop", help="stop time of each run (default: the diagram's)")
+    p.add_argument("--jobs", type=int, default=None, help="parallel simulations (default: the cores)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_critical_speed)
+
+    p = sub.add_parser(
+        "reproduce", help="run every figure scenario of the paper and write the figures and the report",
+        description="Run the scenarios in scenarios/paper (in parallel), bisect the critical speeds of the "
+        "single and dual drive, and write one PNG per figure, report.md and report.json (results R1-R6: "
+        "the paper's value, ours, calibration target or prediction, agreement).")
+    p.add_argument("--out", default="reproduction", help="output directory (default reproduction/)")
+    p.add_argument("--jobs", type=int, default=None, help="parallel simulations (default: the cores)")
+    p.add_argument("--only", help="comma-separated figure numbers or scenario names to run (e.g. 8,12); "
+                   "the report then covers what was run")
+    p.add_argument("--no-bisection", action="store_true", help="skip the critical-speed bisection (R1, R2)")
+    p.add_argument("--scenarios", help="directory of scenario files (default: the packaged scenarios/paper)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def cmd_critical_speed(args) -> int:
+    from .critical_speed import critical_speed
+    from .cli_engine import _seconds
+
+    lo, hi, tol = _speed(args.lo, "lo"), _speed(args.hi, "hi"), _speed(args.tol, "tol")
+    jobs = _jobs(args.jobs) if args.jobs is not None else (os.cpu_count() or 1)
+    overrides = {k: _value(v) for k, v in args.sets}
+    res = critical_speed(args.diagram, lo, hi, tol, overrides, param=args.param, signal=args.signal,
+                         stop=_seconds(args.stop, "stop"), jobs=jobs, progress=not args.quiet)
+    if args.json:
+        out = {"diagram": os.path.abspath(args.diagram), "param": args.param, "signal": args.signal,
+               "tol_mm_s": tol * 1e3, "jobs": jobs}
+        out.update(res.as_json())
+        print(json.dumps(out))
+        return 0
+    a, b = res.bracket
+    print(f"critical creeping speed {res.critical_speed * 1e3:.3f} mm/s "
+          f"(creeps at {a * 1e3:.3f}, smooth at {b * 1e3:.3f} mm/s; {len(res.runs)} runs, "
+          f"{res.rounds} rounds, {res.wall_s:.1f} s wall)")
+    for r in sorted(res.runs, key=lambda r: r["speed"]):
+        print(f"  {r['speed'] * 1e3:8.3f} mm/s  ripple {r['ripple']:8.4f}  {'creeping' if r['creeping'] else 'smooth'}")
+    if not res.monotone:
+        print("  note: a smooth speed lies below a creeping one; the bracket is at the largest creeping speed")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    jobs = _jobs(args.jobs) if args.jobs is not None else (os.cpu_count() or 1)
+    only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+    report = reproduce(args.out, jobs=jobs, only=only, bisection=not args.no_bisection,
+                       scenario_dir=args.scenarios, progress=not args.quiet)
+    print(f"wrote {len(report['figures'])} figures, report.md and report.json in {args.out} "
+          f"({report['wall_s']:.1f} s wall on {jobs} job(s))")
+    return 0

@@ -1,0 +1,211 @@
+"""Critical creeping speed by bisection on the commanded feed speed (MODEL.md §5).
+
+V_cr lies between the largest creeping speed and the smallest smooth speed above it. Start
+from a bracket [lo, hi] with lo creeping and hi smooth; each round evaluates `per_round`
+equally spaced interior speeds at once (2 per round on 2 cores = trisection) and keeps the
+sub-interval between the largest creeping speed and the next evaluated speed above it,
+until hi − lo ≤ tol. The reported critical speed is the middle of the final bracket.
+
+Every evaluation is an independent simulation from rest: the worker loads the diagram itself
+from its path and overrides (nothing is pickled but names and numbers), sets the speed
+parameter, runs, and applies the creep metric of crawlerfeed.creep to the recorded signal.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+from .errors import UserError
+
+DEFAULT_PARAM = "command.speed"
+DEFAULT_SIGNAL = "screw.v_table"
+
+
+# ---------------------------------------------------------------------------------------------
+def run_constant_feed(path: str, overrides: Mapping[str, Any], param: str, speed: float,
+                      signal: str = DEFAULT_SIGNAL, stop: float | None = None,
+                      output_interval: float | None = 1e-3, threshold: float | None = None) -> dict:
+    """One simulation at commanded `speed` [m/s] from rest; the creep metrics as a dict.
+
+    Top-level (picklable) so that a process pool can call it; loads the diagram itself.
+    """
+    from .creep import RIPPLE_THRESHOLD, constant_feed
+    from .diagram import load_diagram
+    from .master import SimulationError, simulate
+
+    over = dict(overrides)
+    over[param] = float(speed)
+    diagram = load_diagram(path, over)
+    if not _has_port(diagram, signal):
+        raise UserError(f"{path}: signal {signal!r} is not a port of the diagram")
+    diagram.record = [signal]  # only what the metric needs: keeps the runs light
+    wall0 = time.perf_counter()
+    status = "ok"
+    try:
+        result = simulate(diagram, stop=stop, output_interval=output_interval)
+    except SimulationError as exc:
+        return {"speed": float(speed), "ripple": math.inf, "creeping": True, "status": "failed",
+                "message": str(exc), "wall_s": time.perf_counter() - wall0}
+    m = constant_feed(result, speed, signal, RIPPLE_THRESHOLD if threshold is None else threshold)
+    d = m.as_dict()
+    d.update(status=status, wall_s=time.perf_counter() - wall0, stop=float(result.time[-1]))
+    return d
+
+
+def _has_port(diagram, signal: str) -> bool:
+    node, _, port = signal.partition(".")
+    if node not in diagram.nodes:
+        return False
+    blk = diagram.nodes[node].block
+    return port in [v.name for v in list(blk.outputs) + list(blk.inputs)]
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class CriticalSpeed:
+    critical_speed: float  # middle of the final bracket [m/s]
+    bracket: tuple[float, float]  # (largest creeping, smallest smooth above it) [m/s]
+    runs: list[dict] = field(default_factory=list)  # in evaluation order
+    rounds: int = 0
+    monotone: bool = True  # False when a smooth speed was found below a creeping one
+    wall_s: float = 0.0
+
+    def as_json(self) -> dict:
+        mm = 1e3
+        return {
+            "critical_speed_mm_s": self.critical_speed * mm,
+            "bracket_mm_s": [self.bracket[0] * mm, self.bracket[1] * mm],
+            "rounds": self.rounds, "monotone": self.monotone, "wall_s": round(self.wall_s, 3),
+            "runs": [{"speed_mm_s": r["speed"] * mm, "ripple": r["ripple"], "creeping": r["creeping"],
+                      **{k: r[k] for k in ("overshoot", "settling_time", "status", "wall_s") if k in r}}
+                     for r in self.runs],
+        }
+
+
+def planned_runs(lo: float, hi: float, tol: float, per_round: int) -> int:
+    """Number of evaluations the bisection makes (2 for the ends, then per_round a round)."""
+    if hi - lo <= tol:
+        return 2
+    rounds = math.ceil(math.log((hi - lo) / tol) / math.log(per_round + 1) - 1e-9)
+    return 2 + per_round * rounds
+
+
+def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: float, tol: float,
+           per_round: int = 1, on_run: Callable[[dict], None] | None = None) -> CriticalSpeed:
+    """Bracket the critical speed. `evaluate(speeds)` returns one dict per speed with at least
+    'speed', 'ripple' and 'creeping' (it may run them in parallel)."""
+    if not (lo > 0 and hi > lo):
+        raise UserError(f"need 0 < lo < hi, got lo = {lo * 1e3:g} mm/s, hi = {hi * 1e3:g} mm/s")
+    if tol <= 0:
+        raise UserError(f"tolerance must be positive, got {tol * 1e3:g} mm/s")
+    per_round = max(1, int(per_round))
+    wall0 = time.perf_counter()
+    runs: list[dict] = []
+    known: dict[float, bool] = {}
+
+    def run(speeds):
+        out = evaluate(list(speeds))
+        for r in out:
+            runs.append(r)
+            known[r["speed"]] = bool(r["creeping"])
+            if on_run is not None:
+                on_run(r)
+        return out
+
+    r_lo, r_hi = run([lo, hi])
+    if not r_lo["creeping"]:
+        raise UserError(f"the lower end {lo * 1e3:g} mm/s does not creep (ripple {r_lo['ripple']:.3g}); "
+                        "choose a lower --lo")
+    if r_hi["creeping"]:
+        raise UserError(f"the upper end {hi * 1e3:g} mm/s creeps (ripple {r_hi['ripple']:.3g}); "
+                        "choose a higher --hi")
+    rounds = 0
+    while hi - lo > tol * (1 + 1e-9):
+        pts = [lo + (hi - lo) * i / (per_round + 1) for i in range(1, per_round + 1)]
+        run(pts)
+        rounds += 1
+        grid = sorted([(lo, True)] + [(p, known[p]) for p in pts] + [(hi, False)])
+        i = max(j for j, (_, c) in enumerate(grid) if c)
+        lo, hi = grid[i][0], grid[i + 1][0]
+    speeds = sorted(known)
+    monotone = all(not (known[a] is False and known[b] is True)
+                   for a, b in zip(speeds, speeds[1:]))
+    return CriticalSpeed(0.5 * (lo + hi), (lo, hi), runs, rounds, monotone, time.perf_counter() - wall0)
+
+
+# ---------------------------------------------------------------------------------------------
+class DiagramEvaluator:
+    """evaluate(speeds) for a diagram file: one simulation per speed, in a process pool when
+    jobs > 1 (or when an executor is given), in this process otherwise."""
+
+    def __init__(self, path: str, overrides: Mapping[str, Any] | None = None, param: str = DEFAULT_PARAM,
+                 signal: str = DEFAULT_SIGNAL, stop: float | None = None, output_interval: float | None = 1e-3,
+                 jobs: int | None = None, executor: Executor | None = None):
+        self.path, self.overrides, self.param = str(path), dict(overrides or {}), param
+        self.signal, self.stop, self.output_interval = signal, stop, output_interval
+        self.jobs = jobs or os.cpu_count() or 1
+        self._executor, self._own = executor, False
+
+    def __enter__(self):
+        if self._executor is None and self.jobs > 1:
+            self._executor, self._own = ProcessPoolExecutor(max_workers=self.jobs), True
+        return self
+
+    def __exit__(self, *exc):
+        if self._own and self._executor is not None:
+            self._executor.shutdown(cancel_futures=True)
+            self._executor, self._own = None, False
+
+    def _args(self, speed):
+        return (self.path, self.overrides, self.param, speed, self.signal, self.stop, self.output_interval)
+
+    def __call__(self, speeds: Sequence[float]) -> list[dict]:
+        if self._executor is None:
+            return [run_constant_feed(*self._args(s)) for s in speeds]
+        futures = [self._executor.submit(run_constant_feed, *self._args(s)) for s in speeds]
+        return [f.result() for f in futures]
+
+
+def check_diagram(path: str, overrides: Mapping[str, Any], param: str, signal: str) -> None:
+    """Fail early (in this process, with the diagram's own error messages) on a bad setup."""
+    from .diagram import load_diagram
+
+    diagram = load_diagram(path, overrides)
+    if "." not in param:
+        raise UserError(f"--param {param!r}: expected node.parameter")
+    node, pname = param.split(".", 1)
+    if node not in diagram.nodes:
+        raise UserError(f"--param {param!r}: no node {node!r} in {path}")
+    if pname not in [v.name for v in diagram.nodes[node].block.PARAMETERS]:
+        raise UserError(f"--param {param!r}: node {node!r} has no parameter {pname!r}")
+    if not _has_port(diagram, signal):
+        raise UserError(f"--signal {signal!r}: not a port of {path}")
+
+
+def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mapping[str, Any] | None = None,
+                   param: str = DEFAULT_PARAM, signal: str = DEFAULT_SIGNAL, stop: float | None = None,
+                   jobs: int | None = None, per_round: int | None = None, progress: bool = False,
+                   executor: Executor | None = None, desc: str = "critical speed") -> CriticalSpeed:
+    """Bisection for a diagram file (see module docstring); speeds in m/s."""
+    overrides = dict(overrides or {})
+    check_diagram(path, overrides, param, signal)
+    jobs = jobs or os.cpu_count() or 1
+    per_round = per_round or jobs
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        import sys
+
+        bar = tqdm(total=planned_runs(lo, hi, tol, per_round), unit="run", desc=desc, file=sys.stderr,
+                   leave=False, dynamic_ncols=True)
+    try:
+        with DiagramEvaluator(path, overrides, param, signal, stop, jobs=jobs, executor=executor) as ev:
+            return bisect(ev, lo, hi, tol, per_round, on_run=(lambda r: bar.update(1)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()

@@ -1,0 +1,89 @@
+"""Bisection for the critical creeping speed: on a synthetic function with a known threshold,
+and on a small stick-slip rig (mass + LuGre + spring) cross-checked by the stiff reference."""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from crawlerfeed.cli import main
+from crawlerfeed.critical_speed import bisect, critical_speed, planned_runs
+from crawlerfeed.errors import UserError
+
+RIG = str(Path(__file__).parent / "data" / "stick_slip.yaml")
+
+
+def _synthetic(v_cr):
+    calls = []
+
+    def evaluate(speeds):
+        calls.append(list(speeds))
+        return [{"speed": s, "ripple": 1.0 if s < v_cr else 0.0, "creeping": s < v_cr} for s in speeds]
+
+    return evaluate, calls
+
+
+@pytest.mark.parametrize("per_round", [1, 2, 3])
+def test_bisection_brackets_a_known_threshold(per_round):
+    v_cr, lo, hi, tol = 2.4567e-3, 1e-3, 5e-3, 1e-5
+    evaluate, calls = _synthetic(v_cr)
+    res = bisect(evaluate, lo, hi, tol, per_round)
+    a, b = res.bracket
+    assert a < v_cr <= b and b - a <= tol * (1 + 1e-9)
+    assert abs(res.critical_speed - v_cr) <= tol / 2
+    # per round the bracket shrinks by per_round + 1 exactly
+    assert len(res.runs) == planned_runs(lo, hi, tol, per_round)
+    assert all(len(c) == per_round for c in calls[1:]) and len(calls[0]) == 2
+    assert res.monotone
+
+
+def test_bisection_keeps_the_largest_creeping_speed_when_not_monotone():
+    # creeping below 1 mm/s and again in a window 2.0..2.2 mm/s
+    def evaluate(speeds):
+        return [{"speed": s, "ripple": 0, "creeping": s < 1e-3 or 2.0e-3 <= s < 2.2e-3} for s in speeds]
+
+    res = bisect(evaluate, 0.5e-3, 2.75e-3, 1e-5, per_round=2)
+    assert res.bracket[0] < 2.2e-3 <= res.bracket[1] and not res.monotone
+
+
+def test_bad_bracket_is_a_user_error():
+    evaluate, _ = _synthetic(2e-3)
+    with pytest.raises(UserError, match="does not creep"):
+        bisect(evaluate, 3e-3, 5e-3, 1e-5)
+    with pytest.raises(UserError, match="creeps"):
+        bisect(evaluate, 1e-3, 1.5e-3, 1e-5)
+
+
+def test_rig_critical_speed_in_process_and_against_the_reference():
+    # The rig's transition is sharp (ripple ~3 below, ~1e-3 above). The stiff Radau reference
+    # of the same equations creeps at 34 mm/s and slides at 39 mm/s (measured once, 2.8 s;
+    # too slow to repeat here), so the co-simulated V_cr must lie in between.
+    res = critical_speed(RIG, 0.02, 0.06, 5e-4, param="command.slope", signal="body.v", jobs=1)
+    a, b = res.bracket
+    assert 0.034 < a < b < 0.039 and b - a <= 5e-4
+    creeping = [r for r in res.runs if r["creeping"]]
+    assert all(r["ripple"] > 1.0 for r in creeping)  # stick-slip, not a marginal ripple
+
+
+def test_cli_json_shape(capsys):
+    rc = main(["critical-speed", RIG, "--param", "command.slope", "--signal", "body.v",
+               "--lo", "20", "--hi", "60", "--tol", "2", "--jobs", "2", "--json", "--quiet"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert 34 < out["critical_speed_mm_s"] < 39
+    lo, hi = out["bracket_mm_s"]
+    assert hi - lo <= 2 + 1e-9 and lo < out["critical_speed_mm_s"] < hi
+    assert len(out["runs"]) == 2 + 2 * math.ceil(math.log(40 / 2) / math.log(3))
+    for r in out["runs"]:
+        assert set(r) >= {"speed_mm_s", "ripple", "creeping"}
+    by_speed = {r["speed_mm_s"]: r["creeping"] for r in out["runs"]}
+    assert by_speed[lo] is True and by_speed[hi] is False
+
+
+def test_cli_user_errors(capsys):
+    assert main(["critical-speed", RIG, "--param", "command.nope", "--signal", "body.v", "--quiet"]) == 2
+    assert "no parameter 'nope'" in capsys.readouterr().err
+    assert main(["critical-speed", RIG, "--param", "command.slope", "--signal", "body.v",
+                 "--lo", "40", "--hi", "60", "--quiet"]) == 2
+    assert "does not creep" in capsys.readouterr().err
