@@ -1,0 +1,165 @@
+"""Crawler guide rail chain: motor-B rotor + wheel, belt transmission, rail on its LuGre support."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+
+from .lugre import LUGRE_PARAMETERS, lugre_check, lugre_force, lugre_z_step, lugre_zdot
+
+
+class CrawlerBelt(Block):
+    """Motor B drives the crawler rail through the wheel and the belt.
+
+    J = J_rotor + J_wheel (rotor and wheel one rigid body: paper assumption (3); the rotor
+    inertia lives here, not in motor_loop, so the belt spring stays inside one block)
+    F_cr = k_cr (r_B th - x_r) + c_cr (r_B w - v_r)                  belt force [N]
+    J w'     = torque - r_B F_cr                                       [rad/s^2]
+    m_r v_r' = F_cr + F_table - F_support(v_r)                         [m/s^2]
+    F_support: LuGre model of the rail's rolling support (bristle z, lugre.py formulas):
+      z' = v_r - sigma0 |v_r| z/g(v_r),  F_support = sigma0 z + sigma1 z' + sigma2 v_r.
+    F_table is the table-rail friction force acting on the rail (input).
+
+    Integration over a step h, in n_sub sub-steps of hs = h/n_sub (splitting):
+    1. support force averaged over the sub-step with v_r held: predicted z1 = exact bristle
+       step, F = sigma0 (z0 + z1)/2 + sigma1 (z1 - z0)/hs + sigma2 v_r0 (impulse-consistent even
+       when sigma0 |v|/g * hs >> 1);
+    2. linear belt/rotor/rail part [th, w, x_r, v_r] advanced exactly (ZOH, expm once per hs)
+       with torque, F_table and that force held: the stiff belt mode is exact at any h;
+    3. bristle advanced by its exact solution with the mean velocity (v_r0 + v_r1)/2, so that in
+       pre-sliding z follows the rail displacement. Unconditionally stable in z at
+       sigma0 = 1e7 N/m; first-order splitting error in hs (measured against Radau in the tests).
+    Initial state: at rest, positions relative. No direct feedthrough.
+    """
+
+    type_name = "crawler_belt"
+    description = "Motor-B rotor + wheel, belt transmission stiffness, rail mass on LuGre support"
+    PARAMETERS = (
+        param("J_rotor", "kg*m^2", 1.74e-4, "rotor inertia of motor B"),
+        param("J_wheel", "kg*m^2", None, "crawler wheel inertia (reflected to the motor shaft)"),
+        param("r_B", "m/rad", None, "transmission ratio R_w/i (rail travel per motor radian)"),
+        param("k_cr", "N/m", None, "belt transmission stiffness"),
+        param("c_cr", "N*s/m", None, "belt transmission damping"),
+        param("m_r", "kg", 30.0, "rail moving mass"),
+    ) + LUGRE_PARAMETERS + (
+        param("n_sub", "1", 2, "sub-steps per step", kind="integer"),
+    )
+    INPUTS = (
+        inp("torque", "N*m", description="motor torque on the rotor"),
+        inp("F_table", "N", description="table-rail friction force acting on the rail"),
+    )
+    OUTPUTS = (
+        out("theta_m", "rad", description="rotor angle (motor encoder)"),
+        out("omega_m", "rad/s", description="rotor speed"),
+        out("x_rail", "m", description="rail position"),
+        out("v_rail", "m/s", description="rail velocity"),
+        out("F_belt", "N", description="belt force F_cr"),
+        out("F_support", "N", description="support friction force on the rail"),
+    )
+    state_attrs = ("x", "z", "F_sup")
+
+    def setup(self):
+        p = self.p
+        who = f"crawler_belt '{self.name}'"
+        for k in ("J_rotor", "r_B", "k_cr", "m_r"):
+            if not float(p[k]) > 0:
+                raise BlockError(f"{who}: {k} must be > 0 (got {p[k]})")
+        for k in ("J_wheel", "c_cr"):
+            if float(p[k]) < 0:
+                raise BlockError(f"{who}: {k} must be >= 0 (got {p[k]})")
+        if int(p["n_sub"]) < 1:
+            raise BlockError(f"{who}: n_sub must be >= 1 (got {p['n_sub']})")
+        self.lu = lugre_check(p, who)
+        self.J = float(p["J_rotor"]) + float(p["J_wheel"])
+        self.r, self.k, self.c, self.m = (float(p["r_B"]), float(p["k_cr"]), float(p["c_cr"]),
+                                          float(p["m_r"]))
+        self.n_sub = int(p["n_sub"])
+        self._h = None
+        self._cache = {}
+        self.x = [0.0, 0.0, 0.0, 0.0]
+        self.z = 0.0
+        self.F_sup = 0.0
+
+    def linear_part(self):
+        """(A, B) of [th, w, x_r, v_r]' = A x + B [torque, F_ext] (F_ext = F_table - F_support)."""
+        J, r, k, c, m = self.J, self.r, self.k, self.c, self.m
+        A = np.array([[0, 1, 0, 0],
+                      [-r * k * r / J, -r * c * r / J, r * k / J, r * c / J],
+                      [0, 0, 0, 1],
+                      [k * r / m, c * r / m, -k / m, -c / m]], float)
+        B = np.array([[0, 0], [1 / J, 0], [0, 0], [0, 1 / m]], float)
+        return A, B
+
+    def _discretise(self, h):
+        d = self._cache.get(h)
+        if d is None:
+            A, B = self.linear_part()
+            Z = np.zeros((6, 6))
+            Z[:4, :4], Z[:4, 4:] = A, B
+            E = scipy.linalg.expm(Z * (h / self.n_sub))
+            d = tuple(tuple(float(v) for v in row) for row in E[:4])
+            self._cache[h] = d
+        self._P = d
+        self._h = h
+
+    def initialize(self, t0):
+        self.x = [0.0, 0.0, 0.0, 0.0]
+        self.z = 0.0
+        self.F_sup = 0.0
+        self._h = None
+        self._outputs()
+
+    def _outputs(self):
+        th, w, xr, vr = self.x
+        y = self.y
+        y[0], y[1], y[2], y[3] = th, w, xr, vr
+        y[4] = self.k * (self.r * th - xr) + self.c * (self.r * w - vr)
+        y[5] = self.F_sup
+
+    def do_step(self, t, h):
+        if h != self._h:
+            self._discretise(h)
+        s0, s1, s2, Fc, Fs, vs = self.lu
+        hs = h / self.n_sub
+        r0, r1, r2, r3 = self._P
+        T, Ft = self.u[0], self.u[1]
+        th, w, xr, vr = self.x
+        z = self.z
+        for _ in range(self.n_sub):
+            z1 = lugre_z_step(z, vr, hs, s0, Fc, Fs, vs)
+            F = s0 * 0.5 * (z + z1) + s1 * (z1 - z) / hs + s2 * vr
+            fe = Ft - F
+            th, w, xr, v1 = (
+                r0[0] * th + r0[1] * w + r0[2] * xr + r0[3] * vr + r0[4] * T + r0[5] * fe,
+                r1[0] * th + r1[1] * w + r1[2] * xr + r1[3] * vr + r1[4] * T + r1[5] * fe,
+                r2[0] * th + r2[1] * w + r2[2] * xr + r2[3] * vr + r2[4] * T + r2[5] * fe,
+                r3[0] * th + r3[1] * w + r3[2] * xr + r3[3] * vr + r3[4] * T + r3[5] * fe)
+            z = lugre_z_step(z, 0.5 * (vr + v1), hs, s0, Fc, Fs, vs)
+            vr = v1
+        x = self.x
+        x[0], x[1], x[2], x[3] = th, w, xr, vr
+        self.z = z
+        self.F_sup = lugre_force(z, lugre_zdot(z, vr, s0, Fc, Fs, vs), vr, s0, s1, s2)
+        self._outputs()
+
+    def continuous(self):
+        A, B = self.linear_part()
+        s0, s1, s2, Fc, Fs, vs = self.lu
+        k, c, r = self.k, self.c, self.r
+
+        def f(t, x, u):
+            zd = lugre_zdot(x[4], x[3], s0, Fc, Fs, vs)
+            F = lugre_force(x[4], zd, x[3], s0, s1, s2)
+            dx = A @ x[:4] + B @ np.array([u[0], u[1] - F])
+            return np.append(dx, zd)
+
+        def g(t, x, u):
+            zd = lugre_zdot(x[4], x[3], s0, Fc, Fs, vs)
+            return [x[0], x[1], x[2], x[3], k * (r * x[0] - x[2]) + c * (r * x[1] - x[3]),
+                    lugre_force(x[4], zd, x[3], s0, s1, s2)]
+
+        return Continuous(np.zeros(5), f, g)

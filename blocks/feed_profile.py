@@ -1,0 +1,103 @@
+"""Feed command source of the axis: table position/velocity and the two motors' commands."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from crawlerfeed.block import Block, BlockError, out, param
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+class FeedProfile(Block):
+    """Table feed command and its assignment to motor A (screw) and motor B (crawler rail).
+
+    v_ref(t) = speed * s(t)              shape 'constant'
+    v_ref(t) = speed * s(t) sin(2 pi t/period)   shape 'sine' (speed = amplitude)
+    s(t) = 3 tau^2 - 2 tau^3, tau = t/ramp_time, for t < ramp_time (smooth start), else 1
+    x_ref = integral of v_ref from 0: analytic (constant; sine after the ramp), 24-point
+    Gauss-Legendre during a sine ramp (exact to rounding for this smooth integrand).
+    theta_A = x_ref/r_A, omega_A = v_ref/r_A;  theta_B = split x_ref/r_B, omega_B = split v_ref/r_B
+    (split = share of the table command given to the rail: 1 dual drive, 0 single drive).
+    Values are exact at the step end t+h. Times before 0 give 0.
+    """
+
+    type_name = "feed_profile"
+    description = "Feed command (constant or sine) with motor-A and motor-B angle commands"
+    PARAMETERS = (
+        param("shape", None, "constant", "constant | sine", kind="string"),
+        param("speed", "m/s", None, "constant feed speed, or the sine amplitude"),
+        param("period", "s", 1.0, "period of the sine"),
+        param("ramp_time", "s", 0.0, "smooth start duration (0: none)"),
+        param("r_A", "m/rad", None, "screw transmission ratio lead/(2 pi)"),
+        param("r_B", "m/rad", None, "crawler transmission ratio R_w/i"),
+        param("split", "1", 0.0, "share of the command given to the rail (motor B)"),
+    )
+    OUTPUTS = (
+        out("x_ref", "m", description="table position command"),
+        out("v_ref", "m/s", description="table velocity command"),
+        out("theta_A", "rad", description="motor A angle command"),
+        out("omega_A", "rad/s", description="motor A speed command"),
+        out("theta_B", "rad", description="motor B angle command"),
+        out("omega_B", "rad/s", description="motor B speed command"),
+    )
+
+    def setup(self):
+        p = self.p
+        who = f"feed_profile '{self.name}'"
+        if p["shape"] not in ("constant", "sine"):
+            raise BlockError(f"{who}: shape must be 'constant' or 'sine' (got {p['shape']!r})")
+        if not float(p["r_A"]) > 0 or not float(p["r_B"]) > 0:
+            raise BlockError(f"{who}: r_A and r_B must be > 0")
+        if not float(p["period"]) > 0:
+            raise BlockError(f"{who}: period must be > 0 (got {p['period']})")
+        if float(p["ramp_time"]) < 0:
+            raise BlockError(f"{who}: ramp_time must be >= 0 (got {p['ramp_time']})")
+        self.V, self.T = float(p["speed"]), float(p["ramp_time"])
+        self.w = 2.0 * math.pi / float(p["period"])
+        self.sine = p["shape"] == "sine"
+        self.kA, self.kB = 1.0 / float(p["r_A"]), float(p["split"]) / float(p["r_B"])
+        self._IT = self._ramp_integral(self.T) if self.sine else 0.0
+
+    def _s(self, t):
+        if t >= self.T:
+            return 1.0
+        tau = t / self.T
+        return tau * tau * (3.0 - 2.0 * tau)
+
+    def _ramp_integral(self, t):
+        """integral_0^t s(t') sin(w t') dt' for t <= ramp_time."""
+        if t <= 0.0:
+            return 0.0
+        tt = 0.5 * t * (_GL_X + 1.0)
+        tau = tt / self.T
+        return float(0.5 * t * np.dot(_GL_W, tau * tau * (3.0 - 2.0 * tau) * np.sin(self.w * tt)))
+
+    def profile(self, t: float) -> tuple[float, float]:
+        """(x_ref, v_ref) at time t."""
+        if t <= 0.0:
+            return 0.0, 0.0
+        V, T, w = self.V, self.T, self.w
+        if not self.sine:
+            if t < T:
+                tau = t / T
+                return V * T * tau ** 3 * (1.0 - 0.5 * tau), V * self._s(t)
+            return V * (t - 0.5 * T), V
+        if t < T:
+            return V * self._ramp_integral(t), V * self._s(t) * math.sin(w * t)
+        return V * (self._IT + (math.cos(w * T) - math.cos(w * t)) / w), V * math.sin(w * t)
+
+    def _set(self, t):
+        x, v = self.profile(t)
+        y = self.y
+        y[0], y[1] = x, v
+        y[2], y[3] = x * self.kA, v * self.kA
+        y[4], y[5] = x * self.kB, v * self.kB
+
+    def initialize(self, t0):
+        self._set(t0)
+
+    def do_step(self, t, h):
+        self._set(t + h)
