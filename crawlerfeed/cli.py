@@ -13,6 +13,7 @@ from .errors import UserError
 COMMAND_MODULES = (
     "crawlerfeed.cli_engine",
     "crawlerfeed.cli_analysis",
+    "crawlerfeed.fmus.cli_fmu",
 )
 
 

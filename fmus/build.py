@@ -20,7 +20,7 @@ from .model_description import FmuSpec, build_description_xml, fmi2_xml, fmi3_xm
 CORE_SOURCES = ("cf_core.c", "cf_linalg.c")
 CORE_HEADERS = ("cf_core.h", "cf_model.h", "cf_linalg.h")
 MODEL_HEADERS = ("cf_lugre.h",)
-_KIND = {"time": "CF_TIME", "param": "CF_PARAM", "const": "CF_CONST", "input": "CF_INPUT", "output": "CF_OUTPUT"}
+_KIND = {"time": "CF_TIME", "param": "CF_PARAM", "const": "CF_CONST", "input": "CF_INPUT", "output": "CF_OUTPUT", "output_u": "CF_INPUT_VIEW"}
 
 
 def fmi_headers_dir() -> Path:

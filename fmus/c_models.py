@@ -98,6 +98,7 @@ C_MODELS: dict[str, CModel] = {
     "pi": CModel("controller", "control.c", _pack_controller),
     "pid": CModel("controller", "control.c", _pack_controller),
     "lugre": CModel("lugre", "lugre.c"),
+    "recorder": CModel("recorder", "signal_math.c", lambda block: []),
 }
 
 

@@ -23,7 +23,7 @@ from crawlerfeed.units import _REGISTRY
 class FmuVar:
     vr: int
     name: str
-    kind: str                  # "time" | "param" | "const" | "input" | "output"
+    kind: str                  # "time" | "param" | "const" | "input" | "output" | "output_u"
     node: int = 0              # C node index
     index: int = 0             # C parameter index, or port index
     unit: str | None = None
@@ -137,7 +137,7 @@ def _now() -> str:
 
 _CAUS = {"time": ("independent", "continuous", None), "param": ("parameter", "fixed", "exact"),
          "const": ("local", "constant", "exact"), "input": ("input", "continuous", None),
-         "output": ("output", "continuous", "calculated")}
+         "output": ("output", "continuous", "calculated"), "output_u": ("output", "continuous", "calculated")}
 
 
 def fmi2_xml(spec: FmuSpec, source_files: list[str]) -> str:
@@ -171,7 +171,7 @@ def fmi2_xml(spec: FmuSpec, source_files: list[str]) -> str:
         L.append(f"    <ScalarVariable {attrs}><Real{(' ' + ' '.join(real)) if real else ''}/></ScalarVariable>")
     L.append("  </ModelVariables>")
     L.append("  <ModelStructure>")
-    outs = spec.by_kind("output")
+    outs = spec.by_kind("output", "output_u")
     params = [index[v.vr] for v in spec.by_kind("param")]
     if outs:
         L.append("    <Outputs>")
@@ -216,12 +216,12 @@ def fmi3_xml(spec: FmuSpec) -> str:
     L.append("  </ModelVariables>")
     L.append("  <ModelStructure>")
     params = [v.vr for v in spec.by_kind("param")]
-    for v in spec.by_kind("output"):
+    for v in spec.by_kind("output", "output_u"):
         deps = " ".join(str(d) for d in v.depends)
         kinds = " ".join("dependent" for _ in v.depends)
         L.append(f'    <Output valueReference="{v.vr}" dependencies="{deps}"'
                  + (f' dependenciesKind="{kinds}"' if v.depends else "") + "/>")
-    for v in spec.by_kind("output"):
+    for v in spec.by_kind("output", "output_u"):
         deps = sorted(set(params) | set(v.depends))
         L.append(f'    <InitialUnknown valueReference="{v.vr}" dependencies="{" ".join(map(str, deps))}"/>')
     L.append("  </ModelStructure>")

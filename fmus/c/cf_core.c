@@ -162,6 +162,10 @@ int cf_get_real(cf_instance *c, unsigned vr, double *v) {
         if (c->outputs_stale && c->mode == CF_STEP) propagate(c, c->time);
         *v = n->y[r->index];
         break;
+    case CF_INPUT_VIEW:
+        if (c->outputs_stale && c->mode == CF_STEP) propagate(c, c->time);
+        *v = n->u[r->index];
+        break;
     default: return ST_ERROR;
     }
     return ST_OK;

@@ -10,7 +10,8 @@
 #include <stddef.h>
 #include "cf_model.h"
 
-enum { CF_TIME = 0, CF_PARAM = 1, CF_INPUT = 2, CF_OUTPUT = 3, CF_CONST = 4 };
+/* CF_INPUT_VIEW: a node input shown as an FMU output (a recorded input port of a diagram) */
+enum { CF_TIME = 0, CF_PARAM = 1, CF_INPUT = 2, CF_OUTPUT = 3, CF_CONST = 4, CF_INPUT_VIEW = 5 };
 enum { CF_GAUSS_SEIDEL = 0, CF_JACOBI = 1 };
 
 typedef struct {

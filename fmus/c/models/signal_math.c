@@ -83,3 +83,10 @@ const cf_type cf_type_dead_zone = {"dead_zone", dead_zone_params, no_work, limit
 
 /* silence unused warnings for a helper kept for symmetry */
 void cf_signal_math_unused(void) { (void)nothing; }
+
+/* recorder (blocks/recorder.py): inputs only, nothing to compute */
+static const char *const recorder_params[] = {NULL};
+static int recorder_setup(cf_node *n) { (void)n; return 0; }
+static int recorder_step(cf_node *n, double t, double h) { (void)n; (void)t; (void)h; return 0; }
+const cf_type cf_type_recorder = {"recorder", recorder_params, no_work, recorder_setup, nothing, NULL,
+                                  recorder_step};

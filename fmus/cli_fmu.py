@@ -1,0 +1,68 @@
+"""`crawlerfeed export-fmu`: export a block type, a diagram node or a whole diagram as an FMU."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from crawlerfeed.errors import UserError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "export-fmu", help="export a block, a diagram node or a whole diagram as a co-simulation FMU",
+        description="Build a co-simulation FMU (FMI 2.0 or 3.0) with a compiled binary for this platform "
+                    "and its C sources. BLOCK_OR_NODE is a block type (parameters from --set), or with "
+                    "--diagram a node of that diagram (its parameters); without BLOCK_OR_NODE the whole "
+                    "diagram becomes one FMU.")
+    p.add_argument("target", nargs="?", metavar="BLOCK_OR_NODE", help="block type, or node of --diagram")
+    p.add_argument("--diagram", "-d", metavar="D", help="diagram YAML file")
+    p.add_argument("--set", action="append", default=[], metavar="p=v",
+                   help="parameter value, e.g. --set sigma0='1e7 N/m' (node.param for a diagram)")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.fmu", help="FMU file to write")
+    p.set_defaults(func=run)
+
+
+def _sets(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise UserError(f"--set {item!r}: expected name=value")
+        k, v = item.split("=", 1)
+        try:
+            out[k.strip()] = yaml.safe_load(v) if v.strip() else v
+        except yaml.YAMLError:
+            out[k.strip()] = v
+    return out
+
+
+def run(args) -> int:
+    from .diagram_export import export_diagram
+    from .export import export_block, make_block, model_identifier  # noqa: F401
+
+    out = Path(args.output)
+    if out.suffix != ".fmu":
+        raise UserError(f"-o {out}: the output file name must end in .fmu")
+    sets = _sets(args.set)
+    if args.target is None:
+        if not args.diagram:
+            raise UserError("give a block type or node to export, or --diagram D to export a whole diagram")
+        path = export_diagram(args.diagram, out, args.fmi, sets)
+    elif args.diagram:
+        from crawlerfeed.diagram import load_diagram
+
+        overrides = {(k if "." in k else f"{args.target}.{k}"): v for k, v in sets.items()}
+        diagram = load_diagram(args.diagram, overrides)
+        if args.target not in diagram.nodes:
+            raise UserError(f"diagram {args.diagram} has no node {args.target!r}; its nodes are: "
+                            f"{', '.join(diagram.nodes)}")
+        node = diagram.nodes[args.target]
+        if node.type == "fmu":
+            raise UserError(f"node {args.target!r} is already an FMU ({node.fmu})")
+        path = export_block(node.block, out, args.fmi, diagram.experiment.step)
+    else:
+        path = export_block(make_block(args.target, sets), out, args.fmi)
+    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation)")
+    return 0
