@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from crawlerfeed.block import Block, BlockError, out, param
+from crawlerfeed.block import Block, BlockError, Continuous, out, param
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 
@@ -101,3 +101,13 @@ class FeedProfile(Block):
 
     def do_step(self, t, h):
         self._set(t + h)
+
+    def continuous(self):
+        """Stateless source: no states, outputs as functions of time."""
+        kA, kB = self.kA, self.kB
+
+        def g(t, x, u):
+            xr, v = self.profile(t)
+            return [xr, v, xr * kA, v * kA, xr * kB, v * kB]
+
+        return Continuous(np.zeros(0), lambda t, x, u: np.zeros(0), g)
