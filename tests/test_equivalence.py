@@ -78,3 +78,32 @@ def test_transmission_rule_and_feed_profile_commands():
             assert fp.y[2] * R == pytest.approx(x, rel=1e-14, abs=1e-18)
             assert fp.y[4] * R == pytest.approx(x, rel=1e-14, abs=1e-18)
             assert fp.y[5] * R == pytest.approx(v, rel=1e-14, abs=1e-18)
+
+
+def test_diagrams_use_the_derived_chain_and_behave_physically():
+    """The shipped diagrams: derived crawler_B reaches the crawler block; at 5 mm/s both
+    drives follow the command (2 s after the ~2 s position-loop settling); at 1 mm/s the
+    single drive creeps (MODEL.md section 5 ripple > 0.05). Friction values are MODEL.md's
+    starting points, not calibrated: only these robust facts are asserted here."""
+    from pathlib import Path
+
+    from crawlerfeed.diagram import load_diagram
+    from crawlerfeed.master import simulate
+
+    here = Path(__file__).resolve().parents[1] / "scenarios"
+    dual = load_diagram(here / "dual_drive.yaml")
+    crawler = dual.block("crawler")
+    d = derive_chain_B(PA, PB)
+    assert crawler.k == pytest.approx(d["k_cr"], rel=1e-12)
+    assert crawler.J == pytest.approx(1.74e-4 + d["J_wheel"], rel=1e-12)
+    assert dual.block("command").kB == pytest.approx(1 / R, rel=1e-12)
+    for name in ("single_drive.yaml", "dual_drive.yaml"):
+        res = simulate(load_diagram(here / name, overrides={"command.speed": "5 mm/s"}))
+        last = res.time > 4.0
+        v = res["screw.v_table"][last]
+        assert np.mean(v) == pytest.approx(5e-3, rel=2e-3)
+        assert np.ptp(v) / 5e-3 < 0.01
+    res = simulate(load_diagram(here / "single_drive.yaml", overrides={"command.speed": "1 mm/s"}))
+    v = res["screw.v_table"][res.time > 3.0]
+    print(f"\nsingle drive 1 mm/s: table v in [{v.min() * 1e3:.3f}, {v.max() * 1e3:.3f}] mm/s")
+    assert np.ptp(v) / 1e-3 > 0.05
