@@ -39,6 +39,7 @@ class CModel:
     cname: str            # the C type is cf_type_<cname>
     source: str           # file in c/models/
     pack: Callable[[Block], Packed] | None = None  # None: default packing
+    baked: bool = False   # parameters are folded into packed matrices: shown as constants only
 
 
 def _flat(value) -> list[float]:
@@ -66,10 +67,28 @@ def _pack_table(block: Block) -> Packed:
     return [("times", list(block._t)), ("values", list(block._v))]
 
 
-def _pack_lti(block: Block) -> Packed:
+def _zoh(A, B, h):
+    from scipy.linalg import expm
+
+    n, m = B.shape
+    Z = np.zeros((n + m, n + m))
+    Z[:n, :n], Z[:n, n:] = A, B
+    E = expm(Z * h)
+    return np.hstack([E[:n, :n], E[:n, n:]])
+
+
+def _step_table(A, B, step):
+    """(h0, [Ad Bd]) computed here as the Python block does (scipy expm), for the known step."""
+    if step is None or A.shape[0] == 0:
+        return [("h0", 0.0), ("PG0", [])]
+    return [("h0", float(step)), ("PG0", _flat(_zoh(A, B, float(step))))]
+
+
+def _pack_lti(block: Block, step=None) -> Packed:
     A, B, C, D = block._A, block._B, block._C, block._D
     return [("n", float(block._n)), ("m", float(block._m)), ("p", float(block._p)),
-            ("A", _flat(A)), ("B", _flat(B)), ("C", _flat(C)), ("D", _flat(D)), ("x0", _flat(block._x0))]
+            ("A", _flat(A)), ("B", _flat(B)), ("C", _flat(C)), ("D", _flat(D)),
+            ("x0", _flat(block._x0))] + _step_table(A, B, step)
 
 
 def _pack_controller(block: Block) -> Packed:
@@ -77,6 +96,25 @@ def _pack_controller(block: Block) -> Packed:
     return [("kp", float(p["kp"])), ("ki", float(p["ki"])), ("kd", float(p.get("kd", 0.0))),
             ("Tf", float(p.get("Tf", 0.0))), ("u_min", float(p["u_min"])), ("u_max", float(p["u_max"])),
             ("i0", float(p["i0"]))]
+
+
+def _pack_feed_profile(block: Block) -> Packed:
+    from crawlerfeed.blocks import feed_profile as fp
+
+    out = pack_default(block)
+    return out + [("gl_x", _flat(fp._GL_X)), ("gl_w", _flat(fp._GL_W))]
+
+
+def _pack_screw_beam(block: Block, step=None) -> Packed:
+    """The screw chain's continuous state space (A, B, Cy) as built by the block, for the nut
+    at its initial point; stepped by the lti C model exactly as the block does (ZOH expm)."""
+    if block.p["nut_follows_table"]:
+        raise ExportError(f"screw_beam '{block.name}': nut_follows_table = true re-assembles the matrices during "
+                          "the run, which the C model does not do; export with nut_follows_table: false")
+    A, B, Cy = block.state_space()
+    n, m, p = A.shape[0], B.shape[1], Cy.shape[0]
+    return [("n", float(n)), ("m", float(m)), ("p", float(p)), ("A", _flat(A)), ("B", _flat(B)),
+            ("C", _flat(Cy)), ("D", [0.0] * (p * m)), ("x0", [0.0] * n)] + _step_table(A, B, step)
 
 
 C_MODELS: dict[str, CModel] = {
@@ -98,6 +136,10 @@ C_MODELS: dict[str, CModel] = {
     "pi": CModel("controller", "control.c", _pack_controller),
     "pid": CModel("controller", "control.c", _pack_controller),
     "lugre": CModel("lugre", "lugre.c"),
+    "motor_loop": CModel("motor_loop", "motor_loop.c"),
+    "crawler_belt": CModel("crawler_belt", "crawler_belt.c"),
+    "feed_profile": CModel("feed_profile", "feed_profile.c", _pack_feed_profile),
+    "screw_beam": CModel("lti", "linear.c", _pack_screw_beam, baked=True),
     "recorder": CModel("recorder", "signal_math.c", lambda block: []),
 }
 
@@ -119,10 +161,17 @@ def c_param_names(source: str, cname: str) -> tuple[str, ...]:
     return tuple(re.findall(r'"([^"]*)"', m.group(1)))
 
 
-def pack(block: Block) -> tuple[CModel, Packed]:
-    """The C model of a block and its packed parameter values, checked against the C source."""
+def pack(block: Block, step: float | None = None) -> tuple[CModel, Packed]:
+    """The C model of a block and its packed parameter values, checked against the C source.
+
+    step: the communication step the FMU will usually run with (the diagram's); linear
+    models then carry their ZOH matrices for it, computed with scipy exactly as the Python
+    block computes them (bit-identical runs at that step); other steps use the C expm."""
     cm = c_model_for(block)
-    packed = (cm.pack or pack_default)(block)
+    if cm.cname == "lti":
+        packed = cm.pack(block, step)
+    else:
+        packed = (cm.pack or pack_default)(block)
     names = tuple(n for n, _ in packed)
     expected = c_param_names(cm.source, cm.cname)
     if names != expected:

@@ -21,6 +21,9 @@ def register(subparsers) -> None:
     p.add_argument("--set", action="append", default=[], metavar="p=v",
                    help="parameter value, e.g. --set sigma0='1e7 N/m' (node.param for a diagram)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
+    p.add_argument("--step", type=float, metavar="H",
+                   help="communication step in s the FMU is meant for (default: the diagram's); linear "
+                        "models carry their exact discretisation for it")
     p.add_argument("-o", "--output", required=True, metavar="FILE.fmu", help="FMU file to write")
     p.set_defaults(func=run)
 
@@ -61,8 +64,8 @@ def run(args) -> int:
         node = diagram.nodes[args.target]
         if node.type == "fmu":
             raise UserError(f"node {args.target!r} is already an FMU ({node.fmu})")
-        path = export_block(node.block, out, args.fmi, diagram.experiment.step)
+        path = export_block(node.block, out, args.fmi, args.step or diagram.experiment.step)
     else:
-        path = export_block(make_block(args.target, sets), out, args.fmi)
+        path = export_block(make_block(args.target, sets), out, args.fmi, args.step)
     print(f"wrote {path} (FMI {args.fmi}.0 co-simulation)")
     return 0

@@ -39,7 +39,7 @@ def diagram_spec(diagram: Diagram, identifier: str) -> FmuSpec:
     names = list(diagram.order)
     index = {n: i for i, n in enumerate(names)}
     blocks = [diagram.nodes[n].block for n in names]
-    cnodes = [node_of(b, diagram.nodes[n].constant_inputs) for n, b in zip(names, blocks)]
+    cnodes = [node_of(b, diagram.nodes[n].constant_inputs, diagram.experiment.step) for n, b in zip(names, blocks)]
     conns = [(index[c.src], blocks[index[c.src]].output_index(c.src_port),
               index[c.dst], blocks[index[c.dst]].input_index(c.dst_port)) for c in diagram.connections]
     variables = [FmuVar(0, "time", "time", unit="s", description="simulation time")]

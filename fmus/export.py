@@ -8,6 +8,8 @@ The FMU contains the C model of the block type (c/models/), the generic FMI laye
   as the Python block does);
 - real scalar parameters declared non-tunable: causality "local", variability "constant"
   (structural, fixed at export, shown for information);
+- the parameters of blocks whose C form is their assembled matrices (screw_beam: the FE
+  state space for the nut at its initial point) are folded in at export, not variables;
 - arrays, strings, integers, booleans (matrices of a state space, a table file, the signs of
   a sum, a number of elements): fixed at export time inside the C data, not FMU variables.
 
@@ -36,8 +38,9 @@ def model_identifier(text: str) -> str:
     return ident
 
 
-def node_of(block: Block, constant_inputs: Mapping[str, float] | None = None) -> CNode:
-    cm, packed = pack(block)
+def node_of(block: Block, constant_inputs: Mapping[str, float] | None = None,
+            step: float | None = None) -> CNode:
+    cm, packed = pack(block, step)
     u0 = [float(v) for v in block.u]
     for name, value in (constant_inputs or {}).items():
         u0[block.input_index(name)] = float(value)
@@ -47,8 +50,12 @@ def node_of(block: Block, constant_inputs: Mapping[str, float] | None = None) ->
 
 def exposed_parameters(block: Block, node: CNode) -> list[tuple[int, Any, str]]:
     """(C parameter index, Variable, kind 'param'|'const') of the scalar real parameters."""
+    from .c_models import C_MODELS
+
     cindex = {n: i for i, (n, _) in enumerate(node.packed)}
     out = []
+    if C_MODELS[block.type_name].baked:  # folded into the packed matrices at export: not variables
+        return []
     for v in block.PARAMETERS:
         if v.kind != "real" or v.name not in cindex:
             continue
@@ -60,7 +67,7 @@ def exposed_parameters(block: Block, node: CNode) -> list[tuple[int, Any, str]]:
 
 
 def block_spec(block: Block, identifier: str, step_size: float | None = None) -> FmuSpec:
-    node = node_of(block)
+    node = node_of(block, step=step_size)
     variables = [FmuVar(0, "time", "time", unit="s", description="simulation time")]
     for ci, v, kind in exposed_parameters(block, node):
         variables.append(FmuVar(len(variables), v.name, kind, 0, ci, v.unit, float(node.packed[ci][1]),

@@ -26,8 +26,9 @@ const cf_type cf_type_integrator = {"integrator", integrator_params, integ_work,
 
 /* lti: parameters n, m, p (sizes), A (n x n), B (n x m), C (p x n), D (p x m), x0 (n), row-major.
  * work: x (n), cached h (1), [Ad Bd] (n x (n+m)) */
-enum { NN, NM, NP, PA, PB, PC, PD, PX0 };
-static const char *const lti_params[] = {"n", "m", "p", "A", "B", "C", "D", "x0", NULL};
+enum { NN, NM, NP, PA, PB, PC, PD, PX0, PH0, PG0 };
+/* h0, PG0: [Ad Bd] for the step h0 as computed at export time (empty when none) */
+static const char *const lti_params[] = {"n", "m", "p", "A", "B", "C", "D", "x0", "h0", "PG0", NULL};
 #define DIMS(nd) const int n = (int)CF_P(nd, NN), m = (int)CF_P(nd, NM), p = (int)CF_P(nd, NP)
 static size_t lti_work(const cf_node *nd) {
     DIMS(nd); (void)p;
@@ -63,6 +64,11 @@ static int lti_discretize(cf_node *nd, double h) {
     DIMS(nd); (void)p;
     if (!(h > 0.0 && isfinite(h))) return cf_fail(nd, "step size must be positive, got %g", h);
     const int q = n + m;
+    if (h == CF_P(nd, PH0) && CF_PLEN(nd, PG0) == n * q) {
+        memcpy(nd->w + n + 1, CF_PA(nd, PG0), (size_t)n * q * sizeof(double));
+        nd->w[n] = h;
+        return 0;
+    }
     const size_t qq = (size_t)q * q;
     double *M = calloc(10 * qq, sizeof(double));
     int *piv = malloc((size_t)q * sizeof(int));

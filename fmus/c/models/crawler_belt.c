@@ -1,0 +1,89 @@
+/* C model of blocks/crawler_belt.py: rotor + wheel, belt, rail on a LuGre support; n_sub
+ * splitting sub-steps (averaged support force, exact ZOH linear part, exact bristle step).
+ * work: th, w, x_r, v_r, z, F_sup, cached h, P (4 x 6) */
+#include <math.h>
+#include <string.h>
+#include "cf_model.h"
+#include "cf_linalg.h"
+#include "cf_lugre.h"
+
+enum { JR, JW, RB, KCR, CCR, MR, S0, S1, S2, FC, FS, VS, NSUB };
+static const char *const crawler_belt_params[] = {"J_rotor", "J_wheel", "r_B", "k_cr", "c_cr", "m_r", "sigma0",
+                                                  "sigma1", "sigma2", "Fc", "Fs", "vs", "n_sub", NULL};
+enum { X0, Z = 4, FSUP = 5, HC = 6, PT = 7 };
+static size_t cb_work(const cf_node *n) { (void)n; return PT + 24; }
+
+static int cb_setup(cf_node *n) {
+    static const int pos[] = {JR, RB, KCR, MR};
+    for (size_t k = 0; k < 4; k++)
+        if (!(CF_P(n, pos[k]) > 0)) return cf_fail(n, "%s must be > 0 (got %g)", crawler_belt_params[pos[k]], CF_P(n, pos[k]));
+    if (CF_P(n, JW) < 0) return cf_fail(n, "J_wheel must be >= 0 (got %g)", CF_P(n, JW));
+    if (CF_P(n, CCR) < 0) return cf_fail(n, "c_cr must be >= 0 (got %g)", CF_P(n, CCR));
+    if ((int)CF_P(n, NSUB) < 1) return cf_fail(n, "n_sub must be >= 1 (got %g)", CF_P(n, NSUB));
+    if (cf_lugre_check(n, CF_PA(n, S0))) return -1;
+    n->w[HC] = NAN;
+    return 0;
+}
+
+static int discretise(cf_node *n, double h) {
+    const double J = CF_P(n, JR) + CF_P(n, JW), r = CF_P(n, RB), k = CF_P(n, KCR), c = CF_P(n, CCR), m = CF_P(n, MR);
+    const double A[4][4] = {{0, 1, 0, 0},
+                            {-r * k * r / J, -r * c * r / J, r * k / J, r * c / J},
+                            {0, 0, 0, 1},
+                            {k * r / m, c * r / m, -k / m, -c / m}};
+    const double B[4][2] = {{0, 0}, {1 / J, 0}, {0, 0}, {0, 1 / m}};
+    double Zm[36] = {0}, E[36], work[8 * 36];
+    int piv[6];
+    const double hs = h / (int)CF_P(n, NSUB);
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 4; j++) Zm[i * 6 + j] = A[i][j] * hs;
+        for (int j = 0; j < 2; j++) Zm[i * 6 + 4 + j] = B[i][j] * hs;
+    }
+    if (cf_expm(6, Zm, E, work, piv)) return cf_fail(n, "matrix exponential failed");
+    memcpy(n->w + PT, E, 24 * sizeof(double));
+    n->w[HC] = h;
+    return 0;
+}
+
+static void cb_outputs(cf_node *n) {
+    const double th = n->w[0], w = n->w[1], xr = n->w[2], vr = n->w[3];
+    n->y[0] = th; n->y[1] = w; n->y[2] = xr; n->y[3] = vr;
+    n->y[4] = CF_P(n, KCR) * (CF_P(n, RB) * th - xr) + CF_P(n, CCR) * (CF_P(n, RB) * w - vr);
+    n->y[5] = n->w[FSUP];
+}
+
+static void cb_init(cf_node *n, double t0) {
+    (void)t0;
+    for (int i = 0; i < 6; i++) n->w[i] = 0.0;
+    n->w[HC] = NAN;
+    cb_outputs(n);
+}
+
+static int cb_step(cf_node *n, double t, double h) {
+    (void)t;
+    if (h != n->w[HC] && discretise(n, h)) return -1;
+    const double s0 = CF_P(n, S0), s1 = CF_P(n, S1), s2 = CF_P(n, S2), Fc = CF_P(n, FC), Fs = CF_P(n, FS), vs = CF_P(n, VS);
+    const int ns = (int)CF_P(n, NSUB);
+    const double hs = h / ns;
+    const double *r0 = n->w + PT, *r1 = r0 + 6, *r2 = r0 + 12, *r3 = r0 + 18;
+    const double T = n->u[0], Ft = n->u[1];
+    double th = n->w[0], w = n->w[1], xr = n->w[2], vr = n->w[3], z = n->w[Z];
+    for (int k = 0; k < ns; k++) {
+        const double z1 = cf_lugre_z_step(z, vr, hs, s0, Fc, Fs, vs);
+        const double F = s0 * 0.5 * (z + z1) + s1 * (z1 - z) / hs + s2 * vr;
+        const double fe = Ft - F;
+        const double a = r0[0] * th + r0[1] * w + r0[2] * xr + r0[3] * vr + r0[4] * T + r0[5] * fe;
+        const double b = r1[0] * th + r1[1] * w + r1[2] * xr + r1[3] * vr + r1[4] * T + r1[5] * fe;
+        const double c = r2[0] * th + r2[1] * w + r2[2] * xr + r2[3] * vr + r2[4] * T + r2[5] * fe;
+        const double v1 = r3[0] * th + r3[1] * w + r3[2] * xr + r3[3] * vr + r3[4] * T + r3[5] * fe;
+        th = a; w = b; xr = c;
+        z = cf_lugre_z_step(z, 0.5 * (vr + v1), hs, s0, Fc, Fs, vs);
+        vr = v1;
+    }
+    n->w[0] = th; n->w[1] = w; n->w[2] = xr; n->w[3] = vr; n->w[Z] = z;
+    const double zd = cf_lugre_zdot(z, vr, s0, Fc, Fs, vs);
+    n->w[FSUP] = s0 * z + s1 * zd + s2 * vr;
+    cb_outputs(n);
+    return 0;
+}
+const cf_type cf_type_crawler_belt = {"crawler_belt", crawler_belt_params, cb_work, cb_setup, cb_init, NULL, cb_step};

@@ -1,0 +1,78 @@
+/* C model of blocks/feed_profile.py: feed command (constant or sine with a smooth start) and
+ * the motor A / motor B commands. The 24-point Gauss-Legendre rule is packed (gl_x, gl_w).
+ * work: sine flag, V, T, w, kA, kB, I(T) */
+#include <math.h>
+#include <string.h>
+#include "cf_model.h"
+
+enum { SHAPE, SPEED, PERIOD, RAMP, RA, RB, SPLIT, GLX, GLW };
+static const char *const feed_profile_params[] = {"shape", "speed", "period", "ramp_time", "r_A", "r_B", "split",
+                                                  "gl_x", "gl_w", NULL};
+enum { SINE, V_, T_, W_, KA, KB, IT };
+static size_t fp_work(const cf_node *n) { (void)n; return 7; }
+
+static double ramp_integral(const cf_node *n, double t) {
+    if (t <= 0.0) return 0.0;
+    const double *x = CF_PA(n, GLX), *wt = CF_PA(n, GLW);
+    const int m = CF_PLEN(n, GLX);
+    const double T = n->w[T_], w = n->w[W_];
+    double s = 0.0;
+    for (int k = 0; k < m; k++) {
+        const double tt = 0.5 * t * (x[k] + 1.0);
+        const double tau = tt / T;
+        s += wt[k] * (tau * tau * (3.0 - 2.0 * tau) * sin(w * tt));
+    }
+    return 0.5 * t * s;
+}
+
+static int fp_setup(cf_node *n) {
+    const char *shape = CF_S(n, SHAPE);
+    if (!shape || (strcmp(shape, "constant") && strcmp(shape, "sine")))
+        return cf_fail(n, "shape must be 'constant' or 'sine' (got '%s')", shape ? shape : "");
+    if (!(CF_P(n, RA) > 0) || !(CF_P(n, RB) > 0)) return cf_fail(n, "r_A and r_B must be > 0");
+    if (!(CF_P(n, PERIOD) > 0)) return cf_fail(n, "period must be > 0 (got %g)", CF_P(n, PERIOD));
+    if (CF_P(n, RAMP) < 0) return cf_fail(n, "ramp_time must be >= 0 (got %g)", CF_P(n, RAMP));
+    if (CF_PLEN(n, GLX) != CF_PLEN(n, GLW)) return cf_fail(n, "Gauss-Legendre rule sizes differ");
+    n->w[V_] = CF_P(n, SPEED); n->w[T_] = CF_P(n, RAMP);
+    n->w[W_] = 2.0 * M_PI / CF_P(n, PERIOD);
+    n->w[SINE] = strcmp(shape, "sine") == 0;
+    n->w[KA] = 1.0 / CF_P(n, RA);
+    n->w[KB] = CF_P(n, SPLIT) / CF_P(n, RB);
+    n->w[IT] = n->w[SINE] != 0.0 ? ramp_integral(n, n->w[T_]) : 0.0;
+    return 0;
+}
+
+static double s_of(const cf_node *n, double t) {
+    if (t >= n->w[T_]) return 1.0;
+    const double tau = t / n->w[T_];
+    return tau * tau * (3.0 - 2.0 * tau);
+}
+
+static void profile(const cf_node *n, double t, double *x, double *v) {
+    if (t <= 0.0) { *x = 0.0; *v = 0.0; return; }
+    const double V = n->w[V_], T = n->w[T_], w = n->w[W_];
+    if (n->w[SINE] == 0.0) {
+        if (t < T) {
+            const double tau = t / T;
+            *x = V * T * pow(tau, 3.0) * (1.0 - 0.5 * tau);
+            *v = V * s_of(n, t);
+            return;
+        }
+        *x = V * (t - 0.5 * T); *v = V;
+        return;
+    }
+    if (t < T) { *x = V * ramp_integral(n, t); *v = V * s_of(n, t) * sin(w * t); return; }
+    *x = V * (n->w[IT] + (cos(w * T) - cos(w * t)) / w);
+    *v = V * sin(w * t);
+}
+
+static void fp_set(cf_node *n, double t) {
+    double x, v;
+    profile(n, t, &x, &v);
+    n->y[0] = x; n->y[1] = v;
+    n->y[2] = x * n->w[KA]; n->y[3] = v * n->w[KA];
+    n->y[4] = x * n->w[KB]; n->y[5] = v * n->w[KB];
+}
+static void fp_init(cf_node *n, double t0) { fp_set(n, t0); }
+static int fp_step(cf_node *n, double t, double h) { fp_set(n, t + h); return 0; }
+const cf_type cf_type_feed_profile = {"feed_profile", feed_profile_params, fp_work, fp_setup, fp_init, NULL, fp_step};
