@@ -16,6 +16,10 @@ Two contacts, one number each:
 One target cannot fix two parameters, so per contact ONE is fitted and the other kept at its
 starting value (MODEL.md §4): by default the Stribeck velocity vs (the least known; V_cr
 grows with vs), or with --fit gap the static–Coulomb gap Fs − Fc (Fc kept, Fs moved).
+Creeping happens in a band of speeds around vs (the Gaussian Stribeck curve is flat at
+v -> 0, so very slow feeds slide smoothly again); V_cr is the band's upper edge, which moves up
+with vs. So "the drive creeps at the target speed" is false for a small vs and true for a
+vs a little above the fit, and the search ranges are chosen that way.
 The fit is a bisection (on log vs, or on the gap) of "the drive creeps at the target speed":
 each round simulates --jobs values at once. At the end a full critical-speed bisection
 (crawlerfeed.critical_speed) checks the result, and the YAML lines for
@@ -65,7 +69,7 @@ def fit(pool, jobs, path, overrides, node, which, start, lo, hi, speed, rel_tol,
     c_lo, c_hi = creeps(pool, path, overrides, speed, [lo, hi], key_fn)
     if c_lo or not c_hi:
         raise SystemExit(f"bracket [{lo:.4g}, {hi:.4g}] does not straddle the target "
-                         f"(creeps: {c_lo}, {c_hi}); widen it with --{which}-range")
+                         f"(creeps: {c_lo}, {c_hi}); change the search range")
     while hi / lo - 1 > rel_tol:
         if which == "vs":  # geometric spacing
             pts = [lo * (hi / lo) ** (i / (jobs + 1)) for i in range(1, jobs + 1)]
@@ -85,9 +89,11 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--fit", choices=("vs", "gap"), default="vs", help="the parameter fitted per contact")
     ap.add_argument("--table-rail", default="friction", help="node of the table-rail LuGre contact")
-    ap.add_argument("--support", default="rail", help="node carrying the rail-support friction")
-    ap.add_argument("--vs-range", type=float, nargs=2, default=(0.1e-3, 10e-3), metavar=("LO", "HI"),
-                    help="search range of vs in m/s")
+    ap.add_argument("--support", default="crawler", help="node carrying the rail-support friction")
+    ap.add_argument("--vs-range-single", type=float, nargs=2, default=(0.5e-3, 2.0e-3), metavar=("LO", "HI"),
+                    help="search range of the table-rail vs in m/s (smooth at LO, creeping at HI)")
+    ap.add_argument("--vs-range-dual", type=float, nargs=2, default=(0.3e-3, 0.9e-3), metavar=("LO", "HI"),
+                    help="search range of the rail-support vs in m/s (smooth at LO, creeping at HI)")
     ap.add_argument("--gap-range", type=float, nargs=2, default=(1.0, 100.0), metavar=("LO", "HI"),
                     help="search range of Fs - Fc in N")
     ap.add_argument("--rel-tol", type=float, default=0.02, help="relative width of the final parameter bracket")
@@ -100,14 +106,14 @@ def main(argv=None) -> int:
         overrides: dict[str, float] = {}
         for step, (path, node, target, check) in enumerate(
                 ((single, args.table_rail, 2.45e-3, (2.5e-3, 1.5e-3, 4.0e-3)),
-                 (dual, args.support, 1.15e-3, (1.2e-3, 0.5e-3, 2.5e-3))), 1):
+                 (dual, args.support, 1.15e-3, (1.2e-3, 0.8e-3, 2.5e-3))), 1):
             p = load_diagram(path, overrides).nodes[node].block.p
             Fc, Fs, vs = float(p["Fc"]), float(p["Fs"]), float(p["vs"])
             log(f"[{step}] {path.name}: node {node!r} starts at Fc {Fc:g} N, Fs {Fs:g} N, vs {vs * 1e3:g} mm/s")
             if step == 1 and args.skip_single:
                 log("  kept as in the file (--skip-single)")
                 continue
-            rng = args.vs_range if args.fit == "vs" else args.gap_range
+            rng = (args.vs_range_single if step == 1 else args.vs_range_dual) if args.fit == "vs" else args.gap_range
             start = vs if args.fit == "vs" else Fs - Fc
             value, over = fit(pool, args.jobs, path, overrides, node, args.fit, start, rng[0], rng[1],
                               target, args.rel_tol, Fc)
@@ -125,8 +131,8 @@ def main(argv=None) -> int:
     log("")
     log("calibrated values for scenarios/params/feed_axis.yaml (tag C):")
     for k, v in fitted.items():
-        unit = "m/s" if k.endswith(".vs") else "N"
-        log(f"  {k}: {{value: {v:.4g} {unit}, tag: C, source: \"calibrated by "
+        value = f"{v * 1e3:.4g} mm/s" if k.endswith(".vs") else f"{v:.4g} N"
+        log(f"  {k}: {{value: {value}, tag: C, source: \"calibrated by "
             f"benchmarks/calibrate_friction.py on R1/R2\"}}")
     log(f"done in {time.perf_counter() - wall0:.0f} s wall")
     return 0

@@ -1,7 +1,9 @@
 """Critical creeping speed by bisection on the commanded feed speed (MODEL.md §5).
 
 V_cr lies between the largest creeping speed and the smallest smooth speed above it. Start
-from a bracket [lo, hi] with lo creeping and hi smooth; each round evaluates `per_round`
+from a bracket [lo, hi] with hi smooth (when lo does not creep, a geometric grid in between
+is scanned first for the largest creeping speed, since creep may occupy a band of speeds
+only); each round evaluates `per_round`
 equally spaced interior speeds at once (2 per round on 2 cores = trisection) and keeps the
 sub-interval between the largest creeping speed and the next evaluated speed above it,
 until hi − lo ≤ tol. The reported critical speed is the middle of the final bracket.
@@ -92,13 +94,15 @@ def planned_runs(lo: float, hi: float, tol: float, per_round: int) -> int:
     if hi - lo <= tol:
         return 2
     rounds = math.ceil(math.log((hi - lo) / tol) / math.log(per_round + 1) - 1e-9)
-    return 2 + per_round * rounds
+    return 2 + per_round * rounds  # (without a scan: lo creeping)
 
 
 def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: float, tol: float,
-           per_round: int = 1, on_run: Callable[[dict], None] | None = None) -> CriticalSpeed:
+           per_round: int = 1, on_run: Callable[[dict], None] | None = None, scan: int = 4,
+           on_plan: Callable[[int], None] | None = None) -> CriticalSpeed:
     """Bracket the critical speed. `evaluate(speeds)` returns one dict per speed with at least
-    'speed', 'ripple' and 'creeping' (it may run them in parallel)."""
+    'speed', 'ripple' and 'creeping' (it may run them in parallel). When `lo` does not creep,
+    scan * per_round speeds spaced geometrically in (lo, hi) are tried first."""
     if not (lo > 0 and hi > lo):
         raise UserError(f"need 0 < lo < hi, got lo = {lo * 1e3:g} mm/s, hi = {hi * 1e3:g} mm/s")
     if tol <= 0:
@@ -118,12 +122,24 @@ def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: flo
         return out
 
     r_lo, r_hi = run([lo, hi])
-    if not r_lo["creeping"]:
-        raise UserError(f"the lower end {lo * 1e3:g} mm/s does not creep (ripple {r_lo['ripple']:.3g}); "
-                        "choose a lower --lo")
     if r_hi["creeping"]:
         raise UserError(f"the upper end {hi * 1e3:g} mm/s creeps (ripple {r_hi['ripple']:.3g}); "
                         "choose a higher --hi")
+    if not r_lo["creeping"]:
+        # Creeping may occur in a band of speeds only (a Gaussian Stribeck curve is flat at
+        # v -> 0, so very slow feeds can slide smoothly): scan a geometric grid for the
+        # largest creeping speed and bracket above it.
+        n = scan * per_round
+        grid = [lo * (hi / lo) ** (i / (n + 1)) for i in range(1, n + 1)]
+        run(grid)
+        creeping = [v for v in grid if known[v]]
+        if not creeping:
+            raise UserError(f"no creeping speed between {lo * 1e3:g} and {hi * 1e3:g} mm/s "
+                            f"({n + 2} speeds tried); choose another --lo")
+        lo = max(creeping)
+        hi = min(v for v in grid + [hi] if v > lo)
+        if on_plan is not None:  # the number of runs still to come changed
+            on_plan(len(runs) + planned_runs(lo, hi, tol, per_round) - 2)
     rounds = 0
     while hi - lo > tol * (1 + 1e-9):
         pts = [lo + (hi - lo) * i / (per_round + 1) for i in range(1, per_round + 1)]
@@ -187,6 +203,13 @@ def check_diagram(path: str, overrides: Mapping[str, Any], param: str, signal: s
         raise UserError(f"--signal {signal!r}: not a port of {path}")
 
 
+def _replan(bar):
+    def set_total(n):
+        bar.total = n
+        bar.refresh()
+    return set_total
+
+
 def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mapping[str, Any] | None = None,
                    param: str = DEFAULT_PARAM, signal: str = DEFAULT_SIGNAL, stop: float | None = None,
                    jobs: int | None = None, per_round: int | None = None, progress: bool = False,
@@ -205,7 +228,8 @@ def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mappi
                    leave=False, dynamic_ncols=True)
     try:
         with DiagramEvaluator(path, overrides, param, signal, stop, jobs=jobs, executor=executor) as ev:
-            return bisect(ev, lo, hi, tol, per_round, on_run=(lambda r: bar.update(1)) if bar else None)
+            return bisect(ev, lo, hi, tol, per_round, on_run=(lambda r: bar.update(1)) if bar else None,
+                          on_plan=_replan(bar) if bar else None)
     finally:
         if bar is not None:
             bar.close()

@@ -43,7 +43,7 @@ import numpy as np
 from .errors import UserError
 
 OVERSHOOT_VISIBLE = 0.05
-BISECTION = {"single": (1.5e-3, 4.0e-3), "dual": (0.5e-3, 2.5e-3)}  # m/s: (creeping, smooth)
+BISECTION = {"single": (1.5e-3, 4.0e-3), "dual": (0.8e-3, 2.5e-3)}  # m/s: (creeping, smooth)
 BISECTION_TOL = 0.05e-3
 SIGNAL, REF = "screw.v_table", "command.v_ref"
 BASES = {"single": "single_drive.yaml", "dual": "dual_drive.yaml"}
@@ -434,6 +434,15 @@ def reproduce(out_dir: str | Path = "reproduction", jobs: int | None = None, onl
             with lock:
                 bar.update(1)
 
+    planned = {d: planned_runs(*brackets[d], tol, jobs) for d in drives}
+
+    def replan(drive, n):
+        if bar is not None:
+            with lock:
+                bar.total += n - planned[drive]
+                planned[drive] = n
+                bar.refresh()
+
     crit: dict[str, dict] = {}
     errors: list[BaseException] = []
     runs: dict[str, tuple] = {}
@@ -447,7 +456,8 @@ def reproduce(out_dir: str | Path = "reproduction", jobs: int | None = None, onl
                     base = directory.parent / BASES[drive]
                     ev = DiagramEvaluator(str(base), {}, signal=signal, jobs=jobs, executor=executor)
                     with ev:
-                        res = bisect(ev, *brackets[drive], tol, per_round=jobs, on_run=tick)
+                        res = bisect(ev, *brackets[drive], tol, per_round=jobs, on_run=tick,
+                                     on_plan=lambda n, d=drive: replan(d, n))
                     crit[drive] = res.as_json()
                 except BaseException as exc:  # reported after the join
                     errors.append(exc)

@@ -47,9 +47,20 @@ def test_bisection_keeps_the_largest_creeping_speed_when_not_monotone():
     assert res.bracket[0] < 2.2e-3 <= res.bracket[1] and not res.monotone
 
 
+def test_creeping_band_above_a_smooth_lower_end_is_found_by_the_scan():
+    # creep only in 1.0 .. 2.4567 mm/s (slow feeds slide smoothly again), lo = 0.5 smooth
+    def evaluate(speeds):
+        return [{"speed": s, "ripple": 0, "creeping": 1.0e-3 <= s < 2.4567e-3} for s in speeds]
+
+    res = bisect(evaluate, 0.5e-3, 5e-3, 1e-5, per_round=2)
+    a, b = res.bracket
+    assert a < 2.4567e-3 <= b and b - a <= 1e-5 and not res.monotone
+    assert len(res.runs[2:10]) == 8  # the scan: 4 rounds of 2
+
+
 def test_bad_bracket_is_a_user_error():
     evaluate, _ = _synthetic(2e-3)
-    with pytest.raises(UserError, match="does not creep"):
+    with pytest.raises(UserError, match="no creeping speed"):
         bisect(evaluate, 3e-3, 5e-3, 1e-5)
     with pytest.raises(UserError, match="creeps"):
         bisect(evaluate, 1e-3, 1.5e-3, 1e-5)
@@ -86,4 +97,4 @@ def test_cli_user_errors(capsys):
     assert "no parameter 'nope'" in capsys.readouterr().err
     assert main(["critical-speed", RIG, "--param", "command.slope", "--signal", "body.v",
                  "--lo", "40", "--hi", "60", "--quiet"]) == 2
-    assert "does not creep" in capsys.readouterr().err
+    assert "no creeping speed" in capsys.readouterr().err

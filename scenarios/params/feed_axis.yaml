@@ -64,7 +64,7 @@ parameter_sets:
     sigma2: {value: 200 N*s/m, tag: A, source: "MODEL.md section 4"}
     Fc: {value: 15 N, tag: A, source: "MODEL.md section 4"}
     Fs: {value: 35 N, tag: A, source: "MODEL.md section 4"}
-    vs: {value: 1.4 mm/s, tag: C, source: "Stribeck velocity, starting point, MODEL.md section 4"}
+    vs: {value: 1.207 mm/s, tag: C, source: "Stribeck velocity, calibrated by benchmarks/calibrate_friction.py on R1/R2 (V_cr single 2.45 mm/s; start 1.4 mm/s, MODEL.md section 4)"}
 
   rail_support_friction:
     sigma0: {value: 1e7 N/m, tag: A, source: "MODEL.md section 4"}
@@ -72,7 +72,7 @@ parameter_sets:
     sigma2: {value: 100 N*s/m, tag: A, source: "MODEL.md section 4"}
     Fc: {value: 6 N, tag: A, source: "MODEL.md section 4"}
     Fs: {value: 14 N, tag: A, source: "MODEL.md section 4"}
-    vs: {value: 0.8 mm/s, tag: C, source: "Stribeck velocity, starting point, MODEL.md section 4"}
+    vs: {value: 0.7596 mm/s, tag: C, source: "Stribeck velocity, calibrated by benchmarks/calibrate_friction.py on R1/R2 (V_cr dual 1.15 mm/s; start 0.8 mm/s, MODEL.md section 4)"}
 
 derived_sets:
   crawler_B:
