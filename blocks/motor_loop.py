@@ -178,21 +178,33 @@ class MotorLoop(Block):
             self._discretise(h)
         u = self.u
         w = u[2]
-        e = self.K_pp * (u[0] - u[1]) + u[3] - w
+        w_ref = self.K_pp * (u[0] - u[1]) + u[3]
+        e = w_ref - w
         q_v, q_i, i = self.q_v, self.q_i, self.i
-        isat, ist, usat, volt = self._limits(e, q_v, q_i, i)
-        done = False
-        if not (isat or usat):
-            x = self._apply(self._d[(True, False, False)], q_v, q_i, i, e, ist, volt, w)
-            isat1, _, usat1, _ = self._limits(e, *x)
-            if not (isat1 or usat1):
-                q_v, q_i, i = x
-                done = True
-        if not done:
-            d = self._d
-            for _ in range(self.n_sub):
-                isat, ist, usat, volt = self._limits(e, q_v, q_i, i)
-                q_v, q_i, i = self._apply(d[(False, isat, usat)], q_v, q_i, i, e, ist, volt, w)
+        # fast path, the linear regime: _limits and _apply written out (same arithmetic)
+        K_vp, K_vi, K_cp, K_ci, i_max, U = self.K_vp, self.K_vi, self.K_cp, self.K_ci, self.i_max, self.U
+        ist = K_vp * e + K_vi * q_v
+        volt = K_cp * (ist - i) + K_ci * q_i
+        if abs(ist) <= i_max and abs(volt) <= U:
+            r0, r1, r2 = self._d[(True, False, False)]
+            x0 = r0[0] * q_v + r0[1] * q_i + r0[2] * i + r0[3] * e + r0[4] * ist + r0[5] * volt + r0[6] * w
+            x1 = r1[0] * q_v + r1[1] * q_i + r1[2] * i + r1[3] * e + r1[4] * ist + r1[5] * volt + r1[6] * w
+            x2 = r2[0] * q_v + r2[1] * q_i + r2[2] * i + r2[3] * e + r2[4] * ist + r2[5] * volt + r2[6] * w
+            ist1 = K_vp * e + K_vi * x0
+            volt1 = K_cp * (ist1 - x2) + K_ci * x1
+            if abs(ist1) <= i_max and abs(volt1) <= U:
+                self.q_v, self.q_i, self.i = x0, x1, x2
+                y = self.y
+                y[0] = self.K_t * x2 - self.T_c * math.tanh(w / self.w_s)
+                y[1] = x2
+                y[2] = volt1
+                y[3] = w_ref
+                return
+        # a limit is active at one end of the step: sub-steps, the mode chosen at each start
+        d = self._d
+        for _ in range(self.n_sub):
+            isat, ist, usat, volt = self._limits(e, q_v, q_i, i)
+            q_v, q_i, i = self._apply(d[(False, isat, usat)], q_v, q_i, i, e, ist, volt, w)
         self.q_v, self.q_i, self.i = q_v, q_i, i
         self.compute_outputs(t + h)
 

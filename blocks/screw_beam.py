@@ -156,7 +156,8 @@ class ScrewBeam(Block):
         self._cache = {}
         self._h = self._last_nut = None
         self._xu = np.zeros(2 * self.n + 3)
-        self._tmp = np.zeros(2 * self.n)
+        self._m = 2 * self.n
+        self._tmp = np.zeros(2 * self.n + 6)
         self._ybuf = np.zeros(6)
 
     def _build_fixed_parts(self):
@@ -233,11 +234,13 @@ class ScrewBeam(Block):
         if d is None:
             A, B, Cy = self.state_space()
             Phi, Gam = zoh(A, B, h)
-            d = (np.ascontiguousarray(np.hstack([Phi, Gam])), np.ascontiguousarray(Cy))
+            PG = np.hstack([Phi, Gam])
+            # one matvec gives the new state and the outputs at t+h: [x+; y] = [PG; Cy PG] [x; u]
+            d = (np.ascontiguousarray(np.vstack([PG, Cy @ PG])), np.ascontiguousarray(Cy))
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[key] = d
-        self._PG, self._Cy = d
+        self._S, self._Cy = d
         self._h = h
 
     # ------------------------------------------------------------------ life cycle
@@ -265,14 +268,14 @@ class ScrewBeam(Block):
             self._last_nut = self._nut_x
         xu = self._xu
         u = self.u
-        m = 2 * self.n
+        m = self._m
         xu[m] = u[0]
         xu[m + 1] = u[1]
         xu[m + 2] = u[2]
-        np.dot(self._PG, xu, out=self._tmp)
-        xu[:m] = self._tmp
-        np.dot(self._Cy, self._tmp, out=self._ybuf)
-        self.y[:] = self._ybuf.tolist()
+        tmp = self._tmp
+        np.dot(self._S, xu, out=tmp)
+        xu[:m] = tmp[:m]
+        self.y[:] = tmp[m:].tolist()
 
     def set_state(self, state):
         super().set_state(state)
