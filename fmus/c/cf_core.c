@@ -32,7 +32,12 @@ void cf_logf(cf_instance *c, int status, const char *fmt, ...) {
         c->log(c, status, status >= ST_ERROR ? "logStatusError" : "logAll", msg);
 }
 
-static void layout(cf_instance *c, double *mem) {
+/* wsize: each node's work size, computed once from its parameter values at instantiation
+ * (NULL in the first pass, which places p, u, y only). Calling work_size here instead would
+ * read the parameters from the new, still zeroed memory: an lti node (state_space,
+ * transfer_function, screw_beam) then gets a work area of one double and overlaps the next
+ * node's. */
+static void layout(cf_instance *c, double *mem, const size_t *wsize) {
     size_t off = 0;
     for (int i = 0; i < CF_NNODES; i++) {
         cf_node *n = &c->nodes[i];
@@ -43,7 +48,7 @@ static void layout(cf_instance *c, double *mem) {
     for (int i = 0; i < CF_NNODES; i++) {
         cf_node *n = &c->nodes[i];
         n->w = mem + off;
-        off += n->type->work_size(n);
+        off += wsize ? wsize[i] : 0;
     }
 }
 
@@ -65,6 +70,7 @@ cf_instance *cf_new(const char *instance_name, void *env, void *layer_logger, cf
     c->instance_name = strdup(instance_name ? instance_name : "");
     c->env = env; c->layer_logger = layer_logger; c->log = log; c->logging_on = logging_on;
     c->nodes = calloc((size_t)CF_NNODES, sizeof(cf_node));
+    if (!c->nodes) { cf_free(c); return NULL; }
     size_t base = 0;
     for (int i = 0; i < CF_NNODES; i++) {
         cf_node *n = &c->nodes[i];
@@ -75,17 +81,20 @@ cf_instance *cf_new(const char *instance_name, void *env, void *layer_logger, cf
     }
     /* work sizes may depend on the (structural) parameter values: lay out p, u, y first */
     double *tmp = calloc(base ? base : 1, sizeof(double));
+    size_t *wsize = calloc((size_t)CF_NNODES + 1, sizeof(size_t));
+    if (!tmp || !wsize) { free(tmp); free(wsize); cf_free(c); return NULL; }
     c->mem = tmp; c->nmem = base;
-    layout(c, tmp);
+    layout(c, tmp, NULL);
     for (int i = 0; i < CF_NNODES; i++)
         memcpy(c->nodes[i].p, CF_NODES[i].values, (size_t)CF_NODES[i].nvalues * sizeof(double));
     size_t total = base;
-    for (int i = 0; i < CF_NNODES; i++) total += c->nodes[i].type->work_size(&c->nodes[i]);
+    for (int i = 0; i < CF_NNODES; i++) total += (wsize[i] = c->nodes[i].type->work_size(&c->nodes[i]));
     c->mem = calloc(total ? total : 1, sizeof(double));
     c->nmem = total;
     free(tmp);
-    if (!c->mem || !c->nodes) { cf_free(c); return NULL; }
-    layout(c, c->mem);
+    if (!c->mem) { free(wsize); cf_free(c); return NULL; }
+    layout(c, c->mem, wsize);
+    free(wsize);
     load_defaults(c);
     c->mode = CF_INSTANTIATED;
     return c;
