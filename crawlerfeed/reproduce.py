@@ -226,6 +226,11 @@ def judge(runs: dict, crit: dict, traces: dict) -> list[dict]:
             v = c["critical_speed_mm_s"]
             ours.append(f"V_cr = {v:.3f} mm/s (bracket {a:.3f}–{b:.3f})")
             points.append(_point(f"V_cr {v:.3f} mm/s within {target} ± 0.1 mm/s (calibrated)", abs(v - target) <= 0.1))
+            smooth_below = sorted(r["speed_mm_s"] for r in c["runs"] if not r["creeping"] and r["speed_mm_s"] < a)
+            if smooth_below:
+                points.append(_point(f"creeping is a band, not everything below V_cr: smooth also at "
+                                     f"{', '.join('%.3f' % x for x in smooth_below)} mm/s (the Stribeck slope of "
+                                     "g(v) vanishes as v -> 0; reported, not judged)", None))
         for vv in creep + steady:
             m, text = fmt_run(drive, vv)
             ours.append(text)
@@ -276,8 +281,10 @@ def judge(runs: dict, crit: dict, traces: dict) -> list[dict]:
     _, ms = _find(runs, "single", 3.8)
     _, md = _find(runs, "dual", 3.8)
     if _ok(ms) and _ok(md):
-        ours.append(f"3.8: ripple single {ms['ripple']:.4f}, dual {md['ripple']:.4f}")
-        points.append(_point("dual ripple < single ripple at 3.8 mm/s", md["ripple"] < ms["ripple"]))
+        ours.append(f"3.8: ripple single {ms['ripple']:.6f}, dual {md['ripple']:.6f}")
+        points.append(_point(f"dual ripple < single ripple at 3.8 mm/s ({md['ripple']:.6f} vs {ms['ripple']:.6f}; "
+                             "both smooth, what is left is the position loop's approach to V)",
+                             md["ripple"] < ms["ripple"]))
     gaps = []
     for v in sorted({round(s.speed * 1e3, 6) for s, _, _ in runs.values() if s.shape == "constant"}):
         if v < 3.8 - 1e-9 or ("single", v) not in traces or ("dual", v) not in traces:
