@@ -291,4 +291,5 @@ class ScrewBeam(Block):
         def g(t, x, u):
             return Cy @ x
 
-        return Continuous(np.zeros(2 * self.n), f, g)
+        D = np.zeros((Cy.shape[0], B.shape[1]))
+        return Continuous(np.zeros(2 * self.n), f, g, lambda t, x, u: (A, B, Cy, D))

@@ -27,7 +27,9 @@ attributes named in ``state_attrs`` (plus ``u`` and ``y``), so a master can roll
 
 For the monolithic reference solver a block may also expose its continuous-time form
 (python-control style): ``continuous()`` returns a :class:`Continuous` with ``x0``,
-``f(t, x, u) -> dx/dt`` and ``g(t, x, u) -> y``. Blocks that have none return None.
+``f(t, x, u) -> dx/dt`` and ``g(t, x, u) -> y``, and optionally ``jac(t, x, u) -> (df/dx,
+df/du, dg/dx, dg/du)`` (the reference differences f and g of the block alone when it is
+absent). Blocks that have none return None.
 
 Everything inside a block is SI; units appear only in declarations (pint strings).
 """
@@ -93,11 +95,14 @@ class Continuous:
 
     x0: initial state (may be empty); f(t, x, u) -> dx/dt; g(t, x, u) -> y (sequence of the
     block's outputs in declaration order). u is a numpy array in input order.
+    jac (optional): (t, x, u) -> (df/dx, df/du, dg/dx, dg/du) as 2-D arrays; the reference
+    solver's Newton iteration uses it (for a linear block: A, B, C, D).
     """
 
     x0: np.ndarray
     f: Callable[[float, np.ndarray, np.ndarray], np.ndarray]
     g: Callable[[float, np.ndarray, np.ndarray], Sequence[float]]
+    jac: Callable[[float, np.ndarray, np.ndarray], tuple] | None = None
 
 
 class BlockError(Exception):
