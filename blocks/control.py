@@ -24,14 +24,10 @@ import math
 
 import numpy as np
 
-from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param, real_parameter
 
 
-def _real(block: Block, name: str) -> float:
-    value = block.p[name]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a number, got {value!r}")
-    return float(value)
+_real = real_parameter
 
 
 _COMMON = (

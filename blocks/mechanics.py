@@ -10,16 +10,13 @@ import math
 
 import numpy as np
 
-from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param, real_parameter
 
 _EMPTY = np.zeros(0)
 
 
 def _real(block: Block, name: str) -> float:
-    value = block.p[name]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a finite number, got {value!r}")
-    return float(value)
+    return real_parameter(block, name, finite=True)
 
 
 class Mass(Block):

@@ -11,19 +11,12 @@ import math
 
 import numpy as np
 
-from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param, real_parameter
 
 _EMPTY = np.zeros(0)
 
 
-def _real(block: Block, name: str) -> float:
-    value = block.p[name]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a number, got {value!r}")
-    value = float(value)
-    if math.isnan(value):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a number, got nan")
-    return value
+_real = real_parameter
 
 
 def _algebraic(block: Block) -> Continuous:

@@ -13,19 +13,13 @@ import math
 
 import numpy as np
 
-from crawlerfeed.block import Block, BlockError, Continuous, out, param
+from crawlerfeed.block import Block, BlockError, Continuous, out, param, real_parameter
 
 _EMPTY = np.zeros(0)
 
 
 def _real(block: Block, name: str) -> float:
-    value = block.p[name]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise BlockError(f"{block.type_name} '{block.name}': parameter '{name}' must be finite, got {value!r}")
-    return value
+    return real_parameter(block, name, finite=True)
 
 
 class _Source(Block):

@@ -37,6 +37,7 @@ Everything inside a block is SI; units appear only in declarations (pint strings
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, ClassVar, Mapping, Sequence
 
@@ -107,6 +108,18 @@ class Continuous:
 
 class BlockError(Exception):
     """A block could not be built or stepped; the message is for the user."""
+
+
+def real_parameter(block: "Block", name: str, finite: bool = False) -> float:
+    """The number in ``block.p[name]`` as a float; a BlockError naming block and parameter when
+    it is not a number, is NaN, or (with ``finite``) is infinite."""
+    value = block.p[name]
+    who = f"{block.type_name} '{block.name}': parameter '{name}'"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+        raise BlockError(f"{who} must be a number, got {value!r}")
+    if finite and not math.isfinite(value):
+        raise BlockError(f"{who} must be finite, got {value!r}")
+    return float(value)
 
 
 class Block:
