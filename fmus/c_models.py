@@ -40,6 +40,7 @@ class CModel:
     source: str           # file in c/models/
     pack: Callable[[Block], Packed] | None = None  # None: default packing
     baked: bool = False   # parameters are folded into packed matrices: shown as constants only
+    takes_step: bool = False  # pack(block, step): carries the block's own tables for the known step
 
 
 def _flat(value) -> list[float]:
@@ -117,6 +118,41 @@ def _pack_screw_beam(block: Block, step=None) -> Packed:
             ("C", _flat(Cy)), ("D", [0.0] * (p * m)), ("x0", [0.0] * n)] + _step_table(A, B, step)
 
 
+def _own_tables(block: Block, step: float, attr: str):
+    """The step tables the Python block itself computes for `step` (its _discretise, on a copy
+    so that the block's cache is left alone)."""
+    import copy
+
+    b = copy.copy(block)
+    b._cache = {}
+    b._discretise(float(step))
+    return getattr(b, attr)
+
+
+def _pack_motor_loop(block: Block, step=None) -> Packed:
+    """Default parameters, then (h0, P0): the 8 mode tables (3 x 7 each) for the step h0, in the
+    C model's order full*4 + isat*2 + usat, as the Python block computed them (scipy expm), and
+    K0: the parameter values they belong to (an FMU parameter set to another value voids them)."""
+    out = pack_default(block)
+    key = [("K0", [float(v) for _, v in out])]
+    if step is None:
+        return out + [("h0", 0.0), ("P0", [])] + key
+    d = _own_tables(block, step, "_d")
+    flat = [v for full in (0, 1) for isat in (False, True) for usat in (False, True)
+            for row in d[(bool(full), isat, usat)] for v in row]
+    return out + [("h0", float(step)), ("P0", flat)] + key
+
+
+def _pack_crawler_belt(block: Block, step=None) -> Packed:
+    """Default parameters, then (h0, P0): the 4 x 6 ZOH table of the linear part for the sub-step
+    h0 / n_sub, as the Python block computed it (scipy expm), and K0 as for motor_loop."""
+    out = pack_default(block)
+    key = [("K0", [float(v) for _, v in out])]
+    if step is None:
+        return out + [("h0", 0.0), ("P0", [])] + key
+    return out + [("h0", float(step)), ("P0", [v for row in _own_tables(block, step, "_P") for v in row])] + key
+
+
 C_MODELS: dict[str, CModel] = {
     "gain": CModel("gain", "signal_math.c"),
     "sum": CModel("sum", "signal_math.c", _pack_sum),
@@ -129,17 +165,17 @@ C_MODELS: dict[str, CModel] = {
     "sine": CModel("sine", "sources.c"),
     "table": CModel("table", "sources.c", _pack_table),
     "integrator": CModel("integrator", "linear.c"),
-    "state_space": CModel("lti", "linear.c", _pack_lti),
-    "transfer_function": CModel("lti", "linear.c", _pack_lti),
+    "state_space": CModel("lti", "linear.c", _pack_lti, takes_step=True),
+    "transfer_function": CModel("lti", "linear.c", _pack_lti, takes_step=True),
     "mass": CModel("mass", "mechanics.c"),
     "spring_damper": CModel("spring_damper", "mechanics.c"),
     "pi": CModel("controller", "control.c", _pack_controller),
     "pid": CModel("controller", "control.c", _pack_controller),
     "lugre": CModel("lugre", "lugre.c"),
-    "motor_loop": CModel("motor_loop", "motor_loop.c"),
-    "crawler_belt": CModel("crawler_belt", "crawler_belt.c"),
+    "motor_loop": CModel("motor_loop", "motor_loop.c", _pack_motor_loop, takes_step=True),
+    "crawler_belt": CModel("crawler_belt", "crawler_belt.c", _pack_crawler_belt, takes_step=True),
     "feed_profile": CModel("feed_profile", "feed_profile.c", _pack_feed_profile),
-    "screw_beam": CModel("lti", "linear.c", _pack_screw_beam, baked=True),
+    "screw_beam": CModel("lti", "linear.c", _pack_screw_beam, baked=True, takes_step=True),
     "recorder": CModel("recorder", "signal_math.c", lambda block: []),
 }
 
@@ -164,11 +200,12 @@ def c_param_names(source: str, cname: str) -> tuple[str, ...]:
 def pack(block: Block, step: float | None = None) -> tuple[CModel, Packed]:
     """The C model of a block and its packed parameter values, checked against the C source.
 
-    step: the communication step the FMU will usually run with (the diagram's); linear
-    models then carry their ZOH matrices for it, computed with scipy exactly as the Python
-    block computes them (bit-identical runs at that step); other steps use the C expm."""
+    step: the communication step the FMU will usually run with (the diagram's); the models
+    with exact discretisations (lti, motor_loop, crawler_belt) then carry their ZOH tables for
+    it, computed with scipy as the Python block computes them (same matrices at that step, so
+    only the summation order of a matvec can differ); other steps use the C expm."""
     cm = c_model_for(block)
-    if cm.cname == "lti":
+    if cm.takes_step:
         packed = cm.pack(block, step)
     else:
         packed = (cm.pack or pack_default)(block)

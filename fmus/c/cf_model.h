@@ -14,6 +14,8 @@
 #ifndef CF_MODEL_H
 #define CF_MODEL_H
 
+#include <float.h>
+#include <math.h>
 #include <stddef.h>
 
 typedef struct cf_node cf_node;
@@ -44,6 +46,16 @@ struct cf_node {
 #define CF_PA(n, i) (&(n)->p[(n)->poff[i]])
 #define CF_PLEN(n, i) ((n)->plen[i])
 #define CF_S(n, i) ((n)->s[i])
+
+/* The step to integrate over: h, or h_known when the two differ only by the rounding of the
+ * communication points. Masters such as fmpy pass t_{k+1} - t_k with t_k = t0 + k h_known,
+ * which misses h_known by up to about 2 eps |t_{k+1}| at almost every step; a model whose
+ * matrices depend on the step (ZOH tables, exported or cached) keeps them for such a step
+ * instead of recomputing them, with other rounding, every step. The difference is below the
+ * resolution of the time grid itself. */
+static inline double cf_step_size(double h, double h_known, double t) {
+    return fabs(h - h_known) <= 4.0 * DBL_EPSILON * (fabs(t) + fabs(h)) ? h_known : h;
+}
 
 /* Record an error message for the user (printf style); returns -1 for `return cf_fail(...)`. */
 int cf_fail(cf_node *n, const char *fmt, ...);

@@ -1,16 +1,19 @@
 /* C model of blocks/crawler_belt.py: rotor + wheel, belt, rail on a LuGre support; n_sub
  * splitting sub-steps (averaged support force, exact ZOH linear part, exact bristle step).
- * work: th, w, x_r, v_r, z, F_sup, cached h, P (4 x 6) */
+ * work: th, w, x_r, v_r, z, F_sup, cached h, table flag, P (4 x 6) */
 #include <math.h>
 #include <string.h>
 #include "cf_model.h"
 #include "cf_linalg.h"
 #include "cf_lugre.h"
 
-enum { JR, JW, RB, KCR, CCR, MR, S0, S1, S2, FC, FS, VS, NSUB };
+/* h0, P0: the 4 x 6 table for the step h0 as the Python block computed it at export (empty when
+ * none); K0: the parameters J_rotor..n_sub it was computed with (used only while these still hold) */
+enum { JR, JW, RB, KCR, CCR, MR, S0, S1, S2, FC, FS, VS, NSUB, H0, P0, K0 };
 static const char *const crawler_belt_params[] = {"J_rotor", "J_wheel", "r_B", "k_cr", "c_cr", "m_r", "sigma0",
-                                                  "sigma1", "sigma2", "Fc", "Fs", "vs", "n_sub", NULL};
-enum { X0, Z = 4, FSUP = 5, HC = 6, PT = 7 };
+                                                  "sigma1", "sigma2", "Fc", "Fs", "vs", "n_sub", "h0", "P0",
+                                                  "K0", NULL};
+enum { X0, Z = 4, FSUP = 5, HC = 6, TV = 7, PT = 8 };   /* TV: the exported table P0 applies */
 static size_t cb_work(const cf_node *n) { (void)n; return PT + 24; }
 
 static int cb_setup(cf_node *n) {
@@ -22,10 +25,18 @@ static int cb_setup(cf_node *n) {
     if ((int)CF_P(n, NSUB) < 1) return cf_fail(n, "n_sub must be >= 1 (got %g)", CF_P(n, NSUB));
     if (cf_lugre_check(n, CF_PA(n, S0))) return -1;
     n->w[HC] = NAN;
+    int same = CF_PLEN(n, P0) == 24 && CF_PLEN(n, K0) == NSUB + 1;
+    for (int i = 0; same && i <= NSUB; i++) same = CF_P(n, i) == CF_PA(n, K0)[i];
+    n->w[TV] = same;
     return 0;
 }
 
 static int discretise(cf_node *n, double h) {
+    if (n->w[TV] != 0.0 && h == CF_P(n, H0)) {
+        memcpy(n->w + PT, CF_PA(n, P0), 24 * sizeof(double));
+        n->w[HC] = h;
+        return 0;
+    }
     const double J = CF_P(n, JR) + CF_P(n, JW), r = CF_P(n, RB), k = CF_P(n, KCR), c = CF_P(n, CCR), m = CF_P(n, MR);
     const double A[4][4] = {{0, 1, 0, 0},
                             {-r * k * r / J, -r * c * r / J, r * k / J, r * c / J},
@@ -60,7 +71,8 @@ static void cb_init(cf_node *n, double t0) {
 }
 
 static int cb_step(cf_node *n, double t, double h) {
-    (void)t;
+    if (n->w[TV] != 0.0) h = cf_step_size(h, CF_P(n, H0), t);  /* the exported table */
+    h = cf_step_size(h, n->w[HC], t);
     if (h != n->w[HC] && discretise(n, h)) return -1;
     const double s0 = CF_P(n, S0), s1 = CF_P(n, S1), s2 = CF_P(n, S2), Fc = CF_P(n, FC), Fs = CF_P(n, FS), vs = CF_P(n, VS);
     const int ns = (int)CF_P(n, NSUB);

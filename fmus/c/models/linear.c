@@ -91,8 +91,10 @@ static int lti_discretize(cf_node *nd, double h) {
 static int lti_step(cf_node *nd, double t, double h) {
     DIMS(nd); (void)p;
     if (n > 0) {
-        if (h != nd->w[n] && lti_discretize(nd, h)) return -1;
         const int q = n + m;
+        if (CF_PLEN(nd, PG0) == n * q) h = cf_step_size(h, CF_P(nd, PH0), t);  /* the exported table */
+        h = cf_step_size(h, nd->w[n], t);
+        if (h != nd->w[n] && lti_discretize(nd, h)) return -1;
         const double *AB = nd->w + n + 1, *u = nd->u;
         double xn[n];
         for (int i = 0; i < n; i++) {   /* [Ad Bd] [x; u], summed in order */

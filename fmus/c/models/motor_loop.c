@@ -1,16 +1,19 @@
 /* C model of blocks/motor_loop.py: cascade-controlled PMSM (DC-equivalent), states [q_v, q_i, i].
  * Four linear modes (current-reference limit x voltage limit), each discretised exactly
  * (ZOH, expm of [[A, B], [0, 0]]) for h and h/n_sub; same operations as the Python block.
- * work: q_v, q_i, i, K_vi, U, cached h, then 8 tables of 3 x 7 (index full*4 + isat*2 + usat) */
+ * work: q_v, q_i, i, K_vi, U, cached h, table flag, then 8 tables of 3 x 7 (index full*4 + isat*2 + usat) */
 #include <math.h>
 #include <string.h>
 #include "cf_model.h"
 #include "cf_linalg.h"
 
-enum { KPP, KVP, TI, KCP, KCI, IMAX, UDC, RR, LL, KT, KE, TC, WS, NSUB };
+/* h0, P0: the 8 tables for the step h0 as the Python block computed them at export (empty when
+ * none); K0: the parameters K_pp..n_sub they were computed with (used only while these still hold) */
+enum { KPP, KVP, TI, KCP, KCI, IMAX, UDC, RR, LL, KT, KE, TC, WS, NSUB, H0, P0, K0 };
 static const char *const motor_loop_params[] = {"K_pp", "K_vp", "T_i", "K_cp", "K_ci", "i_max", "U_dc", "R",
-                                                "L", "K_t", "K_e", "T_c", "omega_s", "n_sub", NULL};
-enum { QV, QI, II, KVI, UU, HC, TAB };
+                                                "L", "K_t", "K_e", "T_c", "omega_s", "n_sub", "h0", "P0",
+                                                "K0", NULL};
+enum { QV, QI, II, KVI, UU, HC, TV, TAB };   /* TV: the exported tables P0 apply */
 static size_t ml_work(const cf_node *n) { (void)n; return TAB + 8 * 21; }
 
 static int ml_setup(cf_node *n) {
@@ -24,6 +27,9 @@ static int ml_setup(cf_node *n) {
     n->w[KVI] = CF_P(n, TI) > 0 ? CF_P(n, KVP) / CF_P(n, TI) : 0.0;
     n->w[UU] = CF_P(n, UDC) / sqrt(3.0);
     n->w[HC] = NAN;
+    int same = CF_PLEN(n, P0) == 8 * 21 && CF_PLEN(n, K0) == NSUB + 1;
+    for (int i = 0; same && i <= NSUB; i++) same = CF_P(n, i) == CF_PA(n, K0)[i];
+    n->w[TV] = same;
     return 0;
 }
 
@@ -55,6 +61,11 @@ static void mode_matrices(const cf_node *n, int isat, int usat, double *Z /* 7 x
 }
 
 static int discretise(cf_node *n, double h) {
+    if (n->w[TV] != 0.0 && h == CF_P(n, H0)) {
+        memcpy(n->w + TAB, CF_PA(n, P0), 8 * 21 * sizeof(double));
+        n->w[HC] = h;
+        return 0;
+    }
     const int ns = (int)CF_P(n, NSUB);
     double Z[49], E[49], work[8 * 49];
     int piv[7];
@@ -111,6 +122,8 @@ static void ml_init(cf_node *n, double t0) {
 }
 
 static int ml_step(cf_node *n, double t, double h) {
+    if (n->w[TV] != 0.0) h = cf_step_size(h, CF_P(n, H0), t);  /* the exported tables */
+    h = cf_step_size(h, n->w[HC], t);
     if (h != n->w[HC] && discretise(n, h)) return -1;
     const double *u = n->u;
     const double w = u[2];
