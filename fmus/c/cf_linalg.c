@@ -100,6 +100,31 @@ static const double B13[] = {64764752532480000., 32382376266240000., 77717703038
 static const double THETA[] = {1.495585217958292e-2, 2.539398330063230e-1, 9.504178996162932e-1,
                                2.097847961257068e0, 5.371920351148152e0};
 
+/* ell(scale A, 13) of Al-Mohy & Higham (2009), eq. (3.9) with m = 13: the extra squarings
+ * that keep the backward error of the [13/13] approximant below unit roundoff, from the exact
+ * 1-norm of |scale A|^27 (27 vector-matrix products). v, w: n doubles each. */
+static int ell13(int n, const double *A, double scale, double *v, double *w) {
+    const double abs_c_recip = 1.946939425648112e15 * 1.2696403353658276e73;  /* C(54,27) 55! */
+    const double u = ldexp(1.0, -53);
+    for (int j = 0; j < n; j++) v[j] = 1.0;
+    for (int k = 0; k < 27; k++) {
+        for (int j = 0; j < n; j++) w[j] = 0.0;
+        for (int i = 0; i < n; i++) {
+            const double vi = v[i];
+            if (vi == 0.0) continue;
+            const double *a = A + (size_t)i * n;
+            for (int j = 0; j < n; j++) w[j] += vi * fabs(a[j] * scale);
+        }
+        memcpy(v, w, (size_t)n * sizeof(double));
+    }
+    double pnorm = 0.0;
+    for (int j = 0; j < n; j++) if (v[j] > pnorm) pnorm = v[j];
+    const double anorm = norm1(n, A) * scale;
+    if (!(pnorm > 0.0) || !(anorm > 0.0) || !isfinite(pnorm)) return 0;
+    const int e = (int)ceil(log2(pnorm / (anorm * abs_c_recip) / u) / 26.0);
+    return e > 0 ? e : 0;
+}
+
 int cf_expm(int n, const double *A, double *E, double *work, int *ipiv) {
     const size_t nn = (size_t)n * n;
     double *As = work, *A2 = work + nn, *A4 = work + 2 * nn, *A6 = work + 3 * nn;
@@ -111,7 +136,26 @@ int cf_expm(int n, const double *A, double *E, double *work, int *ipiv) {
     else if (nrm <= THETA[1]) { m = 5; b = B5; }
     else if (nrm <= THETA[2]) { m = 7; b = B7; }
     else if (nrm <= THETA[3]) { m = 9; b = B9; }
-    else if (nrm > THETA[4]) s = (int)ceil(log2(nrm / THETA[4]));
+    if (m == 13) {
+        /* scaling as Al-Mohy & Higham (2009), algorithm 3.1 (scipy's expm): s from the exact
+         * norms ||A^k||^(1/k), k = 6, 8, 10, which for a stiff matrix are far below ||A||
+         * (the screw chain: ||A h|| ~ 1e6 but ||(A h)^10||^(1/10) ~ 1e2); then ell13. With
+         * ||A|| alone (Higham 2005) the extra squarings cost up to ~1e-10 relative accuracy. */
+        cf_matmul(n, n, n, A, A, A2);
+        cf_matmul(n, n, n, A2, A2, A4);
+        cf_matmul(n, n, n, A2, A4, A6);
+        cf_matmul(n, n, n, A4, A4, U);   /* A^8 */
+        cf_matmul(n, n, n, A4, A6, V);   /* A^10 */
+        const double d6 = pow(norm1(n, A6), 1.0 / 6), d8 = pow(norm1(n, U), 1.0 / 8);
+        const double d10 = pow(norm1(n, V), 1.0 / 10);
+        const double eta = fmin(fmax(d6, d8), fmax(d8, d10));
+        if (isfinite(eta)) {
+            s = eta > 4.25 ? (int)ceil(log2(eta / 4.25)) : 0;
+            s += ell13(n, A, ldexp(1.0, -s), T, T + n);
+        } else if (nrm > THETA[4]) {
+            s = (int)ceil(log2(nrm / THETA[4]));   /* powers overflow: scale by the norm */
+        }
+    }
     const double scale = ldexp(1.0, -s);
     for (size_t i = 0; i < nn; i++) As[i] = A[i] * scale;
     cf_matmul(n, n, n, As, As, A2);
