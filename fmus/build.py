@@ -1,10 +1,15 @@
 """Build an FMU from an FmuSpec: generate the C data (cf_config.c), compile the generic FMI
 layer, the core and the C models with gcc into a shared library for this platform, and
 package binaries/, sources/ (with buildDescription.xml for FMI 3) and modelDescription.xml.
+
+Compiled objects of the unchanging sources are kept in a per-user cache folder
+(CRAWLERFEED_CC_CACHE=DIR to choose it, =off to compile everything every time), keyed by
+compiler, flags, source and headers.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import platform
@@ -12,6 +17,7 @@ import shutil
 import subprocess
 import tempfile
 import zipfile
+from functools import lru_cache
 from pathlib import Path
 
 from .c_models import C_DIR, MODELS_DIR, ExportError
@@ -137,17 +143,79 @@ def _sources(spec: FmuSpec, fmi: int) -> dict[str, Path | str]:
     return files
 
 
-def compile_shared(src_dir: Path, c_files: list[str], out: Path) -> None:
+_CFLAGS = ("-fPIC", "-O2", "-std=gnu99", "-ffp-contract=off", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter")
+# -ffp-contract=off: no fused multiply-add, so the C models round as the Python blocks do
+
+
+def _compiler() -> str:
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if not cc:
         raise ExportError("no C compiler found (gcc or cc; set CC) to build the FMU binary")
-    # -ffp-contract=off: no fused multiply-add, so the C models round as the Python blocks do
-    cmd = [cc, "-shared", "-fPIC", "-O2", "-std=gnu99", "-ffp-contract=off", "-fvisibility=hidden",
-           "-Wall", "-Wno-unused-parameter", "-I", str(src_dir), "-o", str(out)] + \
-          [str(src_dir / f) for f in c_files] + ["-lm"]
+    return cc
+
+
+@lru_cache(maxsize=None)
+def _compiler_id(cc: str) -> str:
+    proc = subprocess.run([cc, "--version"], capture_output=True, text=True)
+    return f"{cc}\n{proc.stdout}"
+
+
+def _cache_dir() -> Path | None:
+    """Folder of compiled objects, or None when CRAWLERFEED_CC_CACHE=off. The generic layer,
+    the core and the C models are the same in every FMU; only cf_config.c differs."""
+    where = os.environ.get("CRAWLERFEED_CC_CACHE", "")
+    if where.lower() in ("off", "0", "no"):
+        return None
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    d = Path(where) if where else Path(tempfile.gettempdir()) / f"crawlerfeed-cc-cache-{uid}"
+    try:
+        d.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return d
+
+
+def _object_key(cc: str, src_dir: Path, c_file: str) -> str:
+    """Compiler, flags, the source and every header beside it: any change gives a new key."""
+    h = hashlib.sha256()
+    h.update(_compiler_id(cc).encode())
+    h.update(" ".join(_CFLAGS).encode())
+    h.update(c_file.encode() + b"\0" + (src_dir / c_file).read_bytes())
+    for hdr in sorted(p.name for p in src_dir.glob("*.h")):
+        h.update(b"\0" + hdr.encode() + b"\0" + (src_dir / hdr).read_bytes())
+    return h.hexdigest()
+
+
+def compile_shared(src_dir: Path, c_files: list[str], out: Path) -> None:
+    """Compile each source to an object (in parallel; reused from the cache when its key is
+    known, cf_config.c never cached) and link the shared library."""
+    cc = _compiler()
+    cache = _cache_dir()
+    objs, jobs = [], []
+    for f in c_files:
+        key = _object_key(cc, src_dir, f) if cache is not None and f != "cf_config.c" else None
+        cached = cache / f"{key}.o" if key else None
+        obj = cached if cached is not None and cached.exists() else out.parent / f"{Path(f).stem}.o"
+        objs.append(obj)
+        if obj is not cached:
+            cmd = [cc, "-c", *_CFLAGS, "-I", str(src_dir), "-o", str(obj), str(src_dir / f)]
+            jobs.append((cmd, obj, cached, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                                            text=True)))
+    failed = []
+    for cmd, obj, cached, proc in jobs:
+        _, err = proc.communicate()
+        if proc.returncode != 0:
+            failed.append(f"{' '.join(cmd)}\n{err.strip()}")
+        elif cached is not None:
+            part = cached.with_name(f"{cached.name}.{os.getpid()}.part")
+            shutil.copyfile(obj, part)
+            os.replace(part, cached)
+    if failed:
+        raise ExportError("compiling the FMU failed:\n" + "\n".join(failed))
+    cmd = [cc, "-shared", "-o", str(out)] + [str(o) for o in objs] + ["-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise ExportError(f"compiling the FMU failed:\n{' '.join(cmd)}\n{proc.stderr.strip()}")
+        raise ExportError(f"linking the FMU failed:\n{' '.join(cmd)}\n{proc.stderr.strip()}")
 
 
 def build_fmu(spec: FmuSpec, fmi: int, out_path: str | os.PathLike) -> Path:
