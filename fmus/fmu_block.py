@@ -103,6 +103,27 @@ def check_archive(path: Path) -> zipfile.ZipFile:
     return zf
 
 
+def fmi_version(zf: zipfile.ZipFile, path: Path) -> str:
+    """The fmiVersion attribute of the archive's modelDescription.xml."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    except ET.ParseError as exc:
+        raise FMUFileError(f"{path}: modelDescription.xml is not well-formed XML: {exc}") from None
+    if root.tag != "fmiModelDescription":
+        raise FMUFileError(f"{path}: modelDescription.xml has root element <{root.tag}>, not <fmiModelDescription>")
+    version = root.get("fmiVersion")
+    if not version:
+        raise FMUFileError(f"{path}: modelDescription.xml gives no fmiVersion")
+    return version
+
+
+def _major(version: str) -> int:
+    """2 for FMI 2.0, 3 for 3.x, 0 for anything else."""
+    return 2 if version == "2.0" else (3 if version.startswith("3.") else 0)
+
+
 def _release_states(holder: dict):
     for st in list(holder.get("states", ())):
         st.release()
@@ -159,12 +180,16 @@ class FMUBlock(Block):
         self._who = who
         zf = check_archive(self.path)
         try:
+            # the version first: fmpy's reader fails on other versions with messages that do not say so
+            version = fmi_version(zf, self.path)
+            if _major(version) == 0:
+                raise FMUVersionError(f"{self.path}: FMI version {version} is not supported (FMI 2.0 and 3.0 are)")
             try:
                 md = read_model_description(self.path, validate=False)
             except Exception as exc:  # noqa: BLE001 - fmpy raises many kinds
                 raise FMUFileError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
             self.md = md
-            major = {"2.0": 2}.get(md.fmiVersion, 3 if str(md.fmiVersion).startswith("3.") else 0)
+            major = _major(str(md.fmiVersion))
             if major == 0:
                 raise FMUVersionError(f"{self.path}: FMI version {md.fmiVersion} is not supported (FMI 2.0 and 3.0 are)")
             self.major = major
@@ -490,10 +515,14 @@ class FMUBlock(Block):
     def _event_iteration(self) -> None:
         fmu = self.fmu
         if self.major == 2:
-            info = fmu.newDiscreteStates()
-            while info.newDiscreteStatesNeeded:
-                info = fmu.newDiscreteStates()
-            self._next_event = info.nextEventTime if info.nextEventTimeDefined else math.inf
+            # fmpy: (newDiscreteStatesNeeded, terminateSimulation, nominalsChanged, valuesChanged,
+            #        nextEventTimeDefined, nextEventTime)
+            r = fmu.newDiscreteStates()
+            while r[0] and not r[1]:
+                r = fmu.newDiscreteStates()
+            if r[1]:
+                raise FMUStepError(f"{self._who}: the FMU requested termination during event iteration")
+            self._next_event = r[5] if r[4] else math.inf
         else:
             while True:
                 r = fmu.updateDiscreteStates()
@@ -622,6 +651,10 @@ def _convert(raw, v, unit: str | None, who: str):
         if isinstance(raw, str):
             from crawlerfeed.units import _REGISTRY
 
+            try:  # a bare number in a string (YAML reads 2e4 as text): as given, like a number
+                return float(raw)
+            except ValueError:
+                pass
             try:
                 q = _REGISTRY.Quantity(raw)
             except Exception:  # noqa: BLE001
