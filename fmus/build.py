@@ -218,6 +218,24 @@ def compile_shared(src_dir: Path, c_files: list[str], out: Path) -> None:
         raise ExportError(f"linking the FMU failed:\n{' '.join(cmd)}\n{proc.stderr.strip()}")
 
 
+def cached_shared_library(c_file: Path) -> Path:
+    """A shared library of one standalone C file (no FMU), compiled once into the cache folder
+    (a temporary folder when the cache is off) and reused while its key holds."""
+    cc = _compiler()
+    cache = _cache_dir() or Path(tempfile.mkdtemp(prefix="crawlerfeed-cc-"))
+    src_dir = c_file.parent
+    key = _object_key(cc, src_dir, c_file.name)
+    lib = cache / f"{c_file.stem}-{key[:32]}.so"
+    if not lib.exists():
+        part = lib.with_name(f"{lib.name}.{os.getpid()}.part")
+        cmd = [cc, "-shared", *_CFLAGS, "-fvisibility=default", "-o", str(part), str(c_file), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise ExportError(f"compiling {c_file.name} failed:\n{' '.join(cmd)}\n{proc.stderr.strip()}")
+        os.replace(part, lib)
+    return lib
+
+
 def build_fmu(spec: FmuSpec, fmi: int, out_path: str | os.PathLike) -> Path:
     """Write the FMU (FMI 2 or 3) described by `spec` to out_path; returns the path."""
     if fmi not in (2, 3):

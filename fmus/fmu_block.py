@@ -11,9 +11,12 @@ Co-simulation FMUs are stepped by their own doStep. Model-exchange FMUs are inte
 ``do_step`` with classical fixed-step RK4 over ``substeps`` equal sub-steps (inputs held);
 time events are handled at sub-step ends, state events are not located.
 
-Speed: the communication step calls the FMI functions directly through ctypes with
-pre-built arrays of value references and values (no per-call wrappers, no allocation):
-set inputs, doStep, get outputs.
+Speed: the communication step makes one foreign call, c/cf_fmu_step.c (compiled on first use
+into the build cache), which sets the inputs, calls doStep, gets and checks the outputs
+through the FMU's own function pointers; without a C compiler (or with
+CRAWLERFEED_FMU_STEP_HELPER=off) the three FMI functions are called directly through
+ctypes, with pre-built arrays of value references and values (no per-call wrappers, no
+allocation).
 
 Parameter values: a number is taken as given (in the unit the FMU declares); a string with
 a unit ("1e7 N/m", "2 mm") is converted to the FMU variable's unit; booleans, integers and
@@ -122,6 +125,39 @@ def fmi_version(zf: zipfile.ZipFile, path: Path) -> str:
 def _major(version: str) -> int:
     """2 for FMI 2.0, 3 for 3.x, 0 for anything else."""
     return 2 if version == "2.0" else (3 if version.startswith("3.") else 0)
+
+
+class _StepIO(ctypes.Structure):
+    """What c/cf_fmu_step.c needs for one step (the same layout as its cf_step_io)."""
+
+    _fields_ = [("comp", ctypes.c_void_p), ("set", ctypes.c_void_p), ("step", ctypes.c_void_p),
+                ("get", ctypes.c_void_p), ("vin", ctypes.c_void_p), ("vout", ctypes.c_void_p),
+                ("nu", ctypes.c_size_t), ("ny", ctypes.c_size_t), ("u", ctypes.c_void_p), ("y", ctypes.c_void_p),
+                ("major", ctypes.c_int), ("event", ctypes.c_bool), ("terminate", ctypes.c_bool),
+                ("early", ctypes.c_bool), ("last", ctypes.c_double)]
+
+
+_HELPER: list = []
+
+
+def step_helper():
+    """cf_fmu_step from c/cf_fmu_step.c (compiled on first use), or None without a C compiler."""
+    if not _HELPER:
+        fn = None
+        if os.environ.get("CRAWLERFEED_FMU_STEP_HELPER", "on").lower() not in ("off", "0", "no"):
+            try:
+                from .build import cached_shared_library
+                from .c_models import C_DIR
+
+                lib = ctypes.CDLL(str(cached_shared_library(C_DIR / "cf_fmu_step.c")))
+                _HELPER.append(lib)  # kept loaded for the life of the process
+                fn = lib.cf_fmu_step
+                fn.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+                fn.restype = ctypes.c_int
+            except (UserError, OSError, AttributeError):
+                fn = None  # no compiler, or the library cannot be loaded: three calls per step
+        _HELPER.insert(0, fn)
+    return _HELPER[0]
 
 
 def _release_states(holder: dict):
@@ -363,6 +399,15 @@ class FMUBlock(Block):
             self._last = ctypes.c_double()
             self._pev, self._pterm = ctypes.byref(self._ev), ctypes.byref(self._term)
             self._pearly, self._plast = ctypes.byref(self._early), ctypes.byref(self._last)
+        # one foreign call per step (c/cf_fmu_step.c) where it could be compiled
+        helper = step_helper() if self.interface == "cs" and self._step is not None else None
+        self._fast = helper
+        if helper is not None:
+            addr = lambda f: ctypes.cast(f, ctypes.c_void_p).value  # noqa: E731
+            self._io = _StepIO(comp=self._comp, set=addr(self._set), step=addr(self._step), get=addr(self._get),
+                               vin=ctypes.addressof(self._vr_in), vout=ctypes.addressof(self._vr_out), nu=nu,
+                               ny=ny, u=ctypes.addressof(self._ua), y=ctypes.addressof(self._ya), major=self.major)
+            self._io_ref = ctypes.byref(self._io)
 
     def _apply_parameters(self) -> None:
         for k, val in self.p.items():
@@ -474,6 +519,15 @@ class FMUBlock(Block):
             return
         comp, ua, ya = self._comp, self._ua, self._ya
         nu, ny = self._nu, self._ny
+        fast = self._fast
+        if fast is not None:
+            if nu:
+                ua[:nu] = self.u
+            rc = fast(self._io_ref, t, h)
+            if rc:
+                self._step_failed(rc, t)
+            self.y[:] = ya[:ny]
+            return
         if self.major == 2:
             if nu:
                 ua[:nu] = self.u
@@ -499,6 +553,15 @@ class FMUBlock(Block):
         if s - s != 0.0:
             self._non_finite(y, t)
         self.y[:] = y
+
+    def _step_failed(self, rc: int, t: float) -> None:
+        """A failure reported by cf_fmu_step, with the messages of the three-call path."""
+        if rc == 0x40:
+            self._non_finite(self._ya[:self._ny], t)
+        v = "2" if self.major == 2 else "3"
+        what = {1: f"fmi{v}Set{'Real' if v == '2' else 'Float64'} (inputs)", 2: f"fmi{v}DoStep",
+                3: f"fmi{v}Get{'Real' if v == '2' else 'Float64'} (outputs)"}.get(rc >> 4, "the step")
+        self._check(rc & 15 if (rc >> 4) == 2 else 3, what, t)
 
     # -- model exchange: fixed-step RK4 with inputs held ------------------------------------
     def _me_start(self, t0: float) -> None:
