@@ -120,6 +120,21 @@ def good(tmp_path_factory):
     return {fmi: export_block(make_block("gain", {"k": 2.0}), tmp / f"gain{fmi}.fmu", fmi, 1e-3) for fmi in (2, 3)}
 
 
+@pytest.fixture(params=["one call", "three calls"])
+def io(request, monkeypatch):
+    """A co-simulation step as one foreign call (c/cf_fmu_step.c, compiled on first use) or,
+    as without a C compiler, three ctypes calls: the same results and messages."""
+    if request.param == "three calls":
+        monkeypatch.setattr(fmu_block, "step_helper", lambda: None)
+    else:
+        assert fmu_block.step_helper() is not None  # gcc is here (the export needs it too)
+    return request.param
+
+
+def _uses(block, io) -> bool:
+    return (block._fast is not None) == (io == "one call")
+
+
 def _write(tmp: Path, text: str, name: str = "d.yaml") -> Path:
     p = tmp / name
     p.write_text(text)
@@ -129,7 +144,7 @@ def _write(tmp: Path, text: str, name: str = "d.yaml") -> Path:
 # ------------------------------------------------------------------ independent exporter
 
 
-def test_pythonfmu_fmu_runs_in_a_diagram_with_native_blocks(pyfmus, tmp_path):
+def test_pythonfmu_fmu_runs_in_a_diagram_with_native_blocks(pyfmus, tmp_path, io):
     T, A, f, h = 0.01, 2.0, 20.0, 1e-3
     d = load_diagram(_write(tmp_path, f"""\
 experiment: {{start: 0 s, stop: 0.1 s, step: 1 ms, master: gauss-seidel}}
@@ -142,7 +157,7 @@ connections: [src.y -> lag.u, lag.y -> twice.u, src.y -> native.u]
 record: [src.y, lag.y, twice.y, native.y]
 """))
     lag = d.nodes["lag"]
-    assert lag.type == "fmu" and [v.name for v in lag.block.inputs] == ["u"]
+    assert lag.type == "fmu" and [v.name for v in lag.block.inputs] == ["u"] and _uses(lag.block, io)
     assert [v.name for v in lag.block.outputs] == ["y"]
     r = simulate(d)
     assert r.meta["status"] == "ok" and len(r.time) == 101
@@ -468,7 +483,7 @@ def test_good_fmu_of_the_bad_ones_loads(good, no_extraction):
     assert len(no_extraction) == 2
 
 
-def test_failing_dostep_is_named_with_node_and_time(pyfmus, tmp_path):
+def test_failing_dostep_is_named_with_node_and_time(pyfmus, tmp_path, io):
     d = load_diagram(_write(tmp_path, f"""\
 experiment: {{stop: 0.02 s, step: 1 ms}}
 nodes:
@@ -477,14 +492,15 @@ nodes:
 connections: [src.y -> bad.u]
 record: [bad.y]
 """))
-    with pytest.raises(UserError, match=r"node 'bad'.*fmi2DoStep failed at t = 0\.005 s") as exc:
+    assert _uses(d.nodes["bad"].block, io)
+    with pytest.raises(UserError, match=r"node 'bad'.*fmi2DoStep failed at t = 0\.005 s \(status 2\)") as exc:
         simulate(d)
     # the rows up to the failing step are kept, none after
     np.testing.assert_allclose(exc.value.result.time, [0.0, 0.001, 0.002, 0.003, 0.004, 0.005], rtol=0, atol=1e-15)
     assert list(exc.value.result["bad.y"]) == [0.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 
 
-def test_non_finite_output_is_named_with_the_time(pyfmus, tmp_path):
+def test_non_finite_output_is_named_with_the_time(pyfmus, tmp_path, io):
     d = load_diagram(_write(tmp_path, f"""\
 experiment: {{stop: 0.02 s, step: 1 ms}}
 nodes:
@@ -493,11 +509,12 @@ nodes:
 connections: [src.y -> bad.u]
 record: [bad.y]
 """))
+    assert _uses(d.nodes["bad"].block, io)
     with pytest.raises(UserError, match=r"node 'bad'.*non-finite output y = nan after the step from t = 0\.007 s"):
         simulate(d)
 
 
-def test_exported_fmu_reports_its_own_non_finite_output(good, tmp_path):
+def test_exported_fmu_reports_its_own_non_finite_output(good, tmp_path, io):
     """Our C core refuses a non-finite output inside doStep; the FMU's message reaches the user."""
     d = load_diagram(_write(tmp_path, f"""\
 experiment: {{stop: 0.01 s, step: 1 ms}}
@@ -507,7 +524,9 @@ nodes:
 connections: [src.y -> g.u]
 record: [g.y]
 """))
-    with pytest.raises(UserError, match=r"node 'g'.*failed at t = 0\.00[34] s.*not finite \(inf\)"):
+    assert _uses(d.nodes["g"].block, io)
+    with pytest.raises(UserError, match=r"node 'g'.*fmi2DoStep failed at t = 0\.003 s \(status 3\) "
+                       r"\(the FMU says: .*output 0 is not finite \(inf\) after the step from t = 0\.003"):
         simulate(d)
 
 
