@@ -439,8 +439,10 @@ def no_extraction(monkeypatch):
     real = tempfile.mkdtemp
 
     def spy(*a, **kw):
-        made.append(real(*a, **kw))
-        return made[-1]
+        folder = real(*a, **kw)
+        if Path(folder).name.startswith("crawlerfeed-fmu-"):  # FMUBlock's extraction folders
+            made.append(folder)
+        return folder
 
     monkeypatch.setattr(fmu_block.tempfile, "mkdtemp", spy)
     return made
