@@ -282,14 +282,40 @@ class ScrewBeam(Block):
         self._h = None                      # nut position may differ: re-select the matrices
 
     def continuous(self):
-        """ODE with the nut fixed at its initial point (nut_follows_table is not represented)."""
+        """ODE with the nut fixed at its initial point (nut_follows_table is not represented).
+
+        States are taken relative to the rigid rotation of the chain, xi = T^-1 x: the rotor
+        angle and speed stay absolute, every other DOF is its deviation from the rigid motion
+        phi theta_m (phi: 1 on the angles, 0 on the axial u, r_A on the table). In absolute
+        coordinates the stiff rows of A (entries ~1e10 1/s^2) multiply angles that grow with the
+        feed, and their rounding (~1e-16 |A| theta) swamps a stiff solver's Newton tolerance
+        after ~0.1 s at rtol 1e-9; in relative coordinates the elastic forces see only
+        deformations. K phi = 0 and C phi = 0 exactly (rigid mode), so that column is zero.
+        """
         A, B, Cy = self.state_space(self.nut_x0)
+        n = self.n
+        phi = np.zeros(n)
+        phi[0] = 1.0
+        phi[2:2 * self.N + 3:2] = 1.0                        # th_0 ... th_N
+        phi[-1] = self.r_A
+        T = np.eye(2 * n)
+        T[:n, 0] = phi
+        T[n:, n] = phi
+        Tinv = np.eye(2 * n)
+        Tinv[1:n, 0] = -phi[1:]
+        Tinv[n + 1:, n] = -phi[1:]
+        AT = A @ T
+        AT[n:, 0] = 0.0                                      # -M^-1 K phi = 0 (rigid mode)
+        AT[n:, n] = 0.0                                      # -M^-1 C phi = 0
+        Ax, Bx = Tinv @ AT, Tinv @ B
+        Cx = Cy @ T
+        Cx[4, 0] = Cx[4, n] = 0.0                            # F_nut: b . phi = 0
+        Dx = np.zeros((Cy.shape[0], B.shape[1]))
 
         def f(t, x, u):
-            return A @ x + B @ u
+            return Ax @ x + Bx @ u
 
         def g(t, x, u):
-            return Cy @ x
+            return Cx @ x
 
-        D = np.zeros((Cy.shape[0], B.shape[1]))
-        return Continuous(np.zeros(2 * self.n), f, g, lambda t, x, u: (A, B, Cy, D))
+        return Continuous(np.zeros(2 * n), f, g, lambda t, x, u: (Ax, Bx, Cx, Dx))
