@@ -9,7 +9,9 @@ import scipy.linalg
 
 from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
 
-from .lugre import LUGRE_PARAMETERS, lugre_check, lugre_force, lugre_z_step, lugre_zdot
+from .lugre import LUGRE_PARAMETERS, lugre_check, lugre_force, lugre_zdot
+
+_exp = math.exp
 
 
 class CrawlerBelt(Block):
@@ -83,6 +85,7 @@ class CrawlerBelt(Block):
         self.x = [0.0, 0.0, 0.0, 0.0]
         self.z = 0.0
         self.F_sup = 0.0
+        self._gv = self._gg = None                   # last v_r and its g(v_r)
 
     def linear_part(self):
         """(A, B) of [th, w, x_r, v_r]' = A x + B [torque, F_ext] (F_ext = F_table - F_support)."""
@@ -104,6 +107,7 @@ class CrawlerBelt(Block):
             d = tuple(tuple(float(v) for v in row) for row in E[:4])
             self._cache[h] = d
         self._P = d
+        self._P24 = sum(d, ())                       # flat, for one unpack per step
         self._h = h
 
     def initialize(self, t0):
@@ -111,6 +115,7 @@ class CrawlerBelt(Block):
         self.z = 0.0
         self.F_sup = 0.0
         self._h = None
+        self._gv = self._gg = None
         self._outputs()
 
     def _outputs(self):
@@ -121,30 +126,70 @@ class CrawlerBelt(Block):
         y[5] = self.F_sup
 
     def do_step(self, t, h):
+        # lugre_z_step, lugre_g, lugre_zdot, lugre_force and _outputs written out with the same
+        # arithmetic; g(v_r) at the end of a step is kept for the start of the next one
         if h != self._h:
             self._discretise(h)
         s0, s1, s2, Fc, Fs, vs = self.lu
-        hs = h / self.n_sub
-        r0, r1, r2, r3 = self._P
-        T, Ft = self.u[0], self.u[1]
-        th, w, xr, vr = self.x
-        z = self.z
-        for _ in range(self.n_sub):
-            z1 = lugre_z_step(z, vr, hs, s0, Fc, Fs, vs)
-            F = s0 * 0.5 * (z + z1) + s1 * (z1 - z) / hs + s2 * vr
-            fe = Ft - F
-            th, w, xr, v1 = (
-                r0[0] * th + r0[1] * w + r0[2] * xr + r0[3] * vr + r0[4] * T + r0[5] * fe,
-                r1[0] * th + r1[1] * w + r1[2] * xr + r1[3] * vr + r1[4] * T + r1[5] * fe,
-                r2[0] * th + r2[1] * w + r2[2] * xr + r2[3] * vr + r2[4] * T + r2[5] * fe,
-                r3[0] * th + r3[1] * w + r3[2] * xr + r3[3] * vr + r3[4] * T + r3[5] * fe)
-            z = lugre_z_step(z, 0.5 * (vr + v1), hs, s0, Fc, Fs, vs)
-            vr = v1
+        dF = Fs - Fc
+        n_sub = self.n_sub
+        hs = h / n_sub
+        (a0, a1, a2, a3, a4, a5, b0, b1, b2, b3, b4, b5,
+         c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5) = self._P24
+        T, Ft = self.u
         x = self.x
+        th, w, xr, vr = x
+        z = self.z
+        for _ in range(n_sub):
+            # z1 = lugre_z_step(z, vr, hs, ...)
+            if vr == 0.0:
+                z1 = z
+            else:
+                if vr == self._gv:
+                    g = self._gg
+                else:
+                    r = vr / vs
+                    g = Fc + dF * _exp(-r * r)
+                xa = s0 * abs(vr) * hs / g
+                if xa < 1e-9:
+                    z1 = z * (1.0 - xa) + vr * hs * (1.0 - 0.5 * xa)
+                else:
+                    ea = _exp(-xa)
+                    z1 = z * ea + vr * hs * (1.0 - ea) / xa
+            fe = Ft - (s0 * 0.5 * (z + z1) + s1 * (z1 - z) / hs + s2 * vr)
+            th, w, xr, v1 = (
+                a0 * th + a1 * w + a2 * xr + a3 * vr + a4 * T + a5 * fe,
+                b0 * th + b1 * w + b2 * xr + b3 * vr + b4 * T + b5 * fe,
+                c0 * th + c1 * w + c2 * xr + c3 * vr + c4 * T + c5 * fe,
+                d0 * th + d1 * w + d2 * xr + d3 * vr + d4 * T + d5 * fe)
+            # z = lugre_z_step(z, (vr + v1)/2, hs, ...)
+            vm = 0.5 * (vr + v1)
+            if vm != 0.0:
+                r = vm / vs
+                xa = s0 * abs(vm) * hs / (Fc + dF * _exp(-r * r))
+                if xa < 1e-9:
+                    z = z * (1.0 - xa) + vm * hs * (1.0 - 0.5 * xa)
+                else:
+                    ea = _exp(-xa)
+                    z = z * ea + vm * hs * (1.0 - ea) / xa
+            vr = v1
         x[0], x[1], x[2], x[3] = th, w, xr, vr
         self.z = z
-        self.F_sup = lugre_force(z, lugre_zdot(z, vr, s0, Fc, Fs, vs), vr, s0, s1, s2)
-        self._outputs()
+        # F_sup = lugre_force(z, lugre_zdot(z, vr, ...), vr, ...)
+        r = vr / vs
+        g = Fc + dF * _exp(-r * r)
+        self._gv, self._gg = vr, g
+        F_sup = s0 * z + s1 * (vr - s0 * abs(vr) * z / g) + s2 * vr
+        self.F_sup = F_sup
+        y = self.y
+        y[0], y[1], y[2], y[3] = th, w, xr, vr
+        k, c, rB = self.k, self.c, self.r
+        y[4] = k * (rB * th - xr) + c * (rB * w - vr)
+        y[5] = F_sup
+
+    def set_state(self, state):
+        super().set_state(state)
+        self._gv = self._gg = None
 
     def continuous(self):
         A, B = self.linear_part()

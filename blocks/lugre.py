@@ -12,6 +12,8 @@ import numpy as np
 
 from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
 
+_exp = math.exp
+
 LUGRE_PARAMETERS = (
     param("sigma0", "N/m", 1.0e7, "bristle stiffness"),
     param("sigma1", "N*s/m", 3.0e3, "bristle (micro-)damping"),
@@ -111,9 +113,24 @@ class LuGre(Block):
         self.y[1] = z
 
     def do_step(self, t, h):
+        # lugre_z_step then compute_outputs(t + h), written out with the same arithmetic and
+        # g(v) evaluated once (v is held over the step)
         s0, s1, s2, Fc, Fs, vs = self._c
-        self.z = lugre_z_step(self.z, self.u[0], h, s0, Fc, Fs, vs)
-        self.compute_outputs(t + h)
+        v = self.u[0]
+        z = self.z
+        r = v / vs
+        g = Fc + (Fs - Fc) * _exp(-r * r)
+        if v != 0.0:
+            x = s0 * abs(v) * h / g
+            if x < 1e-9:
+                z = z * (1.0 - x) + v * h * (1.0 - 0.5 * x)
+            else:
+                e = _exp(-x)
+                z = z * e + v * h * (1.0 - e) / x
+            self.z = z
+        y = self.y
+        y[0] = s0 * z + s1 * (v - s0 * abs(v) * z / g) + s2 * v
+        y[1] = z
 
     def continuous(self):
         s0, s1, s2, Fc, Fs, vs = self._c

@@ -9,6 +9,8 @@ import scipy.linalg
 
 from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
 
+_tanh = math.tanh
+
 
 class MotorLoop(Block):
     """Cascade-controlled PMSM in DC-equivalent form (i_d = 0); used for motor A and motor B.
@@ -91,6 +93,8 @@ class MotorLoop(Block):
         self.K_t, self.K_e = float(p["K_t"]), float(p["K_e"])
         self.T_c, self.w_s = float(p["T_c"]), float(p["omega_s"])
         self.n_sub = int(p["n_sub"])
+        self._k = (self.K_pp, self.K_vp, self.K_vi, self.K_cp, self.K_ci, self.i_max, self.U,
+                   self.K_t, self.T_c, self.w_s)
         self._cache = {}
         self._h = None
         self.q_v = self.q_i = self.i = 0.0
@@ -135,6 +139,7 @@ class MotorLoop(Block):
                         d[(hh == h, isat, usat)] = tuple(tuple(float(v) for v in row) for row in E[:3])
             self._cache[h] = d
         self._d = d
+        self._lin = sum(d[(True, False, False)], ())      # full step, linear mode, flat
         self._h = h
 
     # -- life cycle ---------------------------------------------------------------------------
@@ -178,24 +183,26 @@ class MotorLoop(Block):
             self._discretise(h)
         u = self.u
         w = u[2]
-        w_ref = self.K_pp * (u[0] - u[1]) + u[3]
+        # fast path, the linear regime: _limits and _apply written out (same arithmetic), the
+        # gains and the full-step matrix of the linear mode unpacked from two flat tuples
+        K_pp, K_vp, K_vi, K_cp, K_ci, i_max, U, K_t, T_c, w_s = self._k
+        w_ref = K_pp * (u[0] - u[1]) + u[3]
         e = w_ref - w
         q_v, q_i, i = self.q_v, self.q_i, self.i
-        # fast path, the linear regime: _limits and _apply written out (same arithmetic)
-        K_vp, K_vi, K_cp, K_ci, i_max, U = self.K_vp, self.K_vi, self.K_cp, self.K_ci, self.i_max, self.U
         ist = K_vp * e + K_vi * q_v
         volt = K_cp * (ist - i) + K_ci * q_i
-        if abs(ist) <= i_max and abs(volt) <= U:
-            r0, r1, r2 = self._d[(True, False, False)]
-            x0 = r0[0] * q_v + r0[1] * q_i + r0[2] * i + r0[3] * e + r0[4] * ist + r0[5] * volt + r0[6] * w
-            x1 = r1[0] * q_v + r1[1] * q_i + r1[2] * i + r1[3] * e + r1[4] * ist + r1[5] * volt + r1[6] * w
-            x2 = r2[0] * q_v + r2[1] * q_i + r2[2] * i + r2[3] * e + r2[4] * ist + r2[5] * volt + r2[6] * w
+        if -i_max <= ist <= i_max and -U <= volt <= U:
+            (a0, a1, a2, a3, a4, a5, a6, b0, b1, b2, b3, b4, b5, b6,
+             c0, c1, c2, c3, c4, c5, c6) = self._lin
+            x0 = a0 * q_v + a1 * q_i + a2 * i + a3 * e + a4 * ist + a5 * volt + a6 * w
+            x1 = b0 * q_v + b1 * q_i + b2 * i + b3 * e + b4 * ist + b5 * volt + b6 * w
+            x2 = c0 * q_v + c1 * q_i + c2 * i + c3 * e + c4 * ist + c5 * volt + c6 * w
             ist1 = K_vp * e + K_vi * x0
             volt1 = K_cp * (ist1 - x2) + K_ci * x1
-            if abs(ist1) <= i_max and abs(volt1) <= U:
+            if -i_max <= ist1 <= i_max and -U <= volt1 <= U:
                 self.q_v, self.q_i, self.i = x0, x1, x2
                 y = self.y
-                y[0] = self.K_t * x2 - self.T_c * math.tanh(w / self.w_s)
+                y[0] = K_t * x2 - T_c * _tanh(w / w_s)
                 y[1] = x2
                 y[2] = volt1
                 y[3] = w_ref

@@ -155,9 +155,15 @@ class ScrewBeam(Block):
         self._nut_ref = 0.0
         self._cache = {}
         self._h = self._last_nut = None
-        self._xu = np.zeros(2 * self.n + 3)
-        self._m = 2 * self.n
-        self._tmp = np.zeros(2 * self.n + 6)
+        # two buffers [x (2n), u (3) | y (6)], used in turn: one step reads [x; u] from one and
+        # writes [x+; y] into the other, so the state is never copied; _xu is the current one
+        m = self._m = 2 * self.n
+        self._bufs = (np.zeros(m + 6), np.zeros(m + 6))
+        self._vin = tuple(b[:m + 3] for b in self._bufs)
+        self._vy = tuple(b[m:] for b in self._bufs)
+        self._cur = 0
+        self._xu = self._bufs[0]
+        self._follow = bool(p["nut_follows_table"])
         self._ybuf = np.zeros(6)
 
     def _build_fixed_parts(self):
@@ -258,7 +264,7 @@ class ScrewBeam(Block):
         self.y[:] = self._ybuf.tolist()
 
     def do_step(self, t, h):
-        if self.p["nut_follows_table"]:
+        if self._follow:
             xt = self._xu[self.i_tab]
             if abs(xt - self._nut_ref) > self.p["rediscretise_distance"]:
                 self._nut_ref = float(xt)
@@ -266,19 +272,25 @@ class ScrewBeam(Block):
         if h != self._h or self._nut_x != self._last_nut:
             self._discretise(h)
             self._last_nut = self._nut_x
-        xu = self._xu
+        c = self._cur
+        xu = self._bufs[c]
         u = self.u
         m = self._m
         xu[m] = u[0]
         xu[m + 1] = u[1]
         xu[m + 2] = u[2]
-        tmp = self._tmp
-        np.dot(self._S, xu, out=tmp)
-        xu[:m] = tmp[:m]
-        self.y[:] = tmp[m:].tolist()
+        c = 1 - c
+        self._S.dot(self._vin[1 - c], self._bufs[c])      # [x+; y] = S [x; u]
+        self._cur = c
+        self._xu = self._bufs[c]
+        self.y[:] = self._vy[c].tolist()
 
     def set_state(self, state):
-        super().set_state(state)
+        super().set_state(state)            # _xu is now a copy: bring it into the current buffer
+        buf = self._bufs[self._cur]
+        k = min(buf.size, self._xu.size)
+        buf[:k] = self._xu[:k]
+        self._xu = buf
         self._h = None                      # nut position may differ: re-select the matrices
 
     def continuous(self):
