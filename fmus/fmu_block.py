@@ -137,27 +137,46 @@ class _StepIO(ctypes.Structure):
                 ("early", ctypes.c_bool), ("last", ctypes.c_double)]
 
 
-_HELPER: list = []
+class _LogEnv(ctypes.Structure):
+    """componentEnvironment of an FMI 2 instance for cf_fmi2_logger (its cf_log_env)."""
+
+    _fields_ = [("forward", ctypes.c_void_p), ("user", ctypes.c_void_p)]
 
 
-def step_helper():
-    """cf_fmu_step from c/cf_fmu_step.c (compiled on first use), or None without a C compiler."""
-    if not _HELPER:
-        fn = None
+_FORWARD = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+_HELPER: dict = {}
+
+
+def _helper_library():
+    """c/cf_fmu_step.c as a shared library (compiled on first use, kept loaded), or None."""
+    if "lib" not in _HELPER:
+        lib = None
         if os.environ.get("CRAWLERFEED_FMU_STEP_HELPER", "on").lower() not in ("off", "0", "no"):
             try:
                 from .build import cached_shared_library
                 from .c_models import C_DIR
 
                 lib = ctypes.CDLL(str(cached_shared_library(C_DIR / "cf_fmu_step.c")))
-                _HELPER.append(lib)  # kept loaded for the life of the process
-                fn = lib.cf_fmu_step
-                fn.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
-                fn.restype = ctypes.c_int
+                lib.cf_fmu_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+                lib.cf_fmu_step.restype = ctypes.c_int
+                lib.cf_fmi2_logger  # noqa: B018 - present, or the library is not ours
             except (UserError, OSError, AttributeError):
-                fn = None  # no compiler, or the library cannot be loaded: three calls per step
-        _HELPER.insert(0, fn)
-    return _HELPER[0]
+                lib = None  # no compiler, or it cannot be loaded: the fallbacks below
+        _HELPER["lib"] = lib
+    return _HELPER["lib"]
+
+
+def step_helper():
+    """cf_fmu_step (one foreign call per step), or None: three ctypes calls per step."""
+    lib = _helper_library()
+    return None if lib is None else lib.cf_fmu_step
+
+
+def fmi2_logger_proxy():
+    """The address of cf_fmi2_logger (formats, forwards per instance), or None: messages then
+    arrive unformatted (a variadic call through a fixed-argument ctypes callback)."""
+    lib = _helper_library()
+    return None if lib is None else ctypes.cast(lib.cf_fmi2_logger, ctypes.c_void_p).value
 
 
 def _release_states(holder: dict):
@@ -338,15 +357,21 @@ class FMUBlock(Block):
                 cls = f2.FMU2Slave if self.interface == "cs" else f2.FMU2Model
                 fmu = cls(**kw)
                 cb = f2.fmi2CallbackFunctions()
-                cb.logger = f2.fmi2CallbackLoggerTYPE(log)
                 cb.allocateMemory = f2.fmi2CallbackAllocateMemoryTYPE(f2.calloc)
                 cb.freeMemory = f2.fmi2CallbackFreeMemoryTYPE(f2.free)
-                try:
-                    from fmpy.logging import addLoggerProxy
-
-                    addLoggerProxy(ctypes.byref(cb))
-                except Exception:  # noqa: BLE001 - messages then arrive unformatted
-                    pass
+                # not fmpy's addLoggerProxy: it keeps one callback for the whole process
+                proxy = fmi2_logger_proxy()
+                if proxy is not None:
+                    forward = _FORWARD(lambda user, name, status, cat, msg: log(None, name, status, cat, msg))
+                    env = _LogEnv(ctypes.cast(forward, ctypes.c_void_p).value, None)
+                    cb.logger = ctypes.cast(proxy, f2.fmi2CallbackLoggerTYPE)
+                    cb.componentEnvironment = ctypes.addressof(env)
+                    keep = (cb, env, forward)
+                else:
+                    cb.logger = f2.fmi2CallbackLoggerTYPE(log)
+                    keep = (cb,)
+                # alive until the instance is freed (also from the finalizer, after this object)
+                self._holder["callbacks"] = keep
                 self._callbacks = cb
                 fmu.instantiate(callbacks=cb, loggingOn=self._logging)
             else:

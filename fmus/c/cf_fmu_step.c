@@ -1,11 +1,19 @@
-/* One foreign call per communication step for an imported FMU (crawlerfeed/fmus/fmu_block.py):
- * set the inputs, doStep, get the outputs and check them for NaN/inf, through the FMU's own
- * function pointers. From Python each ctypes call costs ~1.5-2 us here; three per step were
- * most of an FMU node's cost. Compiled on first use where a C compiler exists (otherwise
- * fmu_block makes the three calls itself); not part of any FMU. */
+/* C helpers of the FMU import (crawlerfeed/fmus/fmu_block.py), compiled on first use where a C
+ * compiler exists (otherwise fmu_block does without them); not part of any FMU.
+ *
+ * cf_fmu_step: one foreign call per communication step: set the inputs, doStep, get the
+ * outputs and check them for NaN/inf, through the FMU's own function pointers. From Python
+ * each ctypes call costs ~1.5-2 us here; three per step were most of an FMU node's cost.
+ *
+ * cf_fmi2_logger: the FMI 2 logger is variadic, which ctypes cannot receive; this one formats
+ * the message and forwards it to the importer's callback found through componentEnvironment,
+ * so each FMU instance has its own (fmpy's logging proxy keeps one callback for the whole
+ * process, so a message could reach another node, or a freed callback). */
 #include <math.h>
+#include <stdarg.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdio.h>
 
 typedef int (*set2_t)(void *, const unsigned int *, size_t, const double *);
 typedef int (*get2_t)(void *, const unsigned int *, size_t, double *);
@@ -43,4 +51,19 @@ int cf_fmu_step(cf_step_io *c, double t, double h) {
     for (size_t i = 0; i < c->ny; i++)
         if (!isfinite(c->y[i])) return 0x40;
     return 0;
+}
+
+/* the same layout as fmu_block._LogEnv */
+typedef void (*cf_forward_t)(void *user, const char *instance, int status, const char *category,
+                             const char *message);
+typedef struct { cf_forward_t forward; void *user; } cf_log_env;
+
+void cf_fmi2_logger(void *env, const char *instance, int status, const char *category, const char *message, ...) {
+    char buf[2048];
+    va_list ap;
+    va_start(ap, message);
+    vsnprintf(buf, sizeof buf, message ? message : "", ap);
+    va_end(ap);
+    const cf_log_env *e = env;
+    if (e && e->forward) e->forward(e->user, instance, status, category, buf);
 }
