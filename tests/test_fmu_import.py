@@ -14,7 +14,9 @@
 
 from __future__ import annotations
 
+import gc
 import math
+import os
 import re
 import subprocess
 import sys
@@ -126,6 +128,8 @@ def io(request, monkeypatch):
     as without a C compiler, three ctypes calls: the same results and messages."""
     if request.param == "three calls":
         monkeypatch.setattr(fmu_block, "step_helper", lambda: None)
+    elif os.environ.get("CRAWLERFEED_FMU_STEP_HELPER", "on").lower() in ("off", "0", "no"):
+        pytest.skip("the one-call helper is switched off (CRAWLERFEED_FMU_STEP_HELPER)")
     else:
         assert fmu_block.step_helper() is not None  # gcc is here (the export needs it too)
     return request.param
@@ -530,6 +534,29 @@ record: [g.y]
     with pytest.raises(UserError, match=r"node 'g'.*fmi2DoStep failed at t = 0\.003 s \(status 3\) "
                        r"\(the FMU says: .*output 0 is not finite \(inf\) after the step from t = 0\.003"):
         simulate(d)
+
+
+def test_fmu_messages_stay_with_their_own_instance(tmp_path):
+    """Two instances of one FMI 2 FMU (and a third freed before): the message of the one that
+    fails reaches its own error only, and a freed instance's logger is never called (fmpy's
+    logging proxy keeps one callback per process, which did both: a message in the wrong
+    node's error, and heap corruption once that node was collected)."""
+    g = export_block(make_block("gain", {"k": 1e308}), tmp_path / "g.fmu", 2, 1e-3)
+    b = FMUBlock("b", g)
+    a = FMUBlock("a", g)
+    gone = FMUBlock("gone", g)  # instantiated last, then freed: a global callback would be its
+    gone.initialize(0.0)
+    del gone
+    gc.collect()
+    for blk in (a, b):
+        blk.initialize(0.0)
+    a.u[0] = 10.0
+    with pytest.raises(FMUError, match=r"FMU node 'a'.*the FMU says: .*output 0 is not finite \(inf\)"):
+        a.do_step(0.0, 1e-3)
+    assert b._messages == [] and len(a._messages) == 1
+    b.u[0] = 1.0
+    b.do_step(0.0, 1e-3)
+    assert b.y == [1e308]
 
 
 def test_cli_run_with_a_bad_fmu_node_exits_2_without_traceback(good, pyfmus, tmp_path, capsys):
