@@ -31,7 +31,6 @@ import math
 import os
 import re
 import sys
-import tempfile
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -40,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_text_files
 from .errors import UserError
 
 OVERSHOOT_VISIBLE = 0.05
@@ -317,23 +317,6 @@ def judge(runs: dict, crit: dict, traces: dict) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------------------------
-def _write_atomic(files: dict[Path, str]) -> None:
-    """Write every file to a temporary name first, then rename them all."""
-    tmps = []
-    try:
-        for path, text in files.items():
-            fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-            tmps.append((tmp, path))
-        for tmp, path in tmps:
-            os.replace(tmp, path)
-    finally:
-        for tmp, _ in tmps:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-
-
 def _calibrated_parameters(directory: Path) -> list[dict]:
     """Entries tagged C in the parameter files of the base diagrams."""
     from .yamlsource import load_yaml
@@ -531,7 +514,7 @@ def reproduce(out_dir: str | Path = "reproduction", jobs: int | None = None, onl
         "jobs": jobs,
         "wall_s": time.perf_counter() - wall0,
     }
-    _write_atomic({out / "report.json": json.dumps(report, indent=1, default=_json_default) + "\n",
+    write_text_files({out / "report.json": json.dumps(report, indent=1, default=_json_default) + "\n",
                    out / "report.md": render_markdown(report)})
     return report
 

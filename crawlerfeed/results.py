@@ -7,13 +7,12 @@ temporary name and renamed, so a result file is complete or absent, never half-w
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_path
 from .errors import UserError
 
 
@@ -56,16 +55,9 @@ class Result:
         path.parent.mkdir(parents=True, exist_ok=True)
         header = ["time [s]"] + [f"{k} [{self.units.get(k) or '1'}]" for k in self.signals]
         data = np.column_stack([self.time] + [self.signals[k] for k in self.signals])
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", newline="") as f:
-                f.write(",".join(header) + "\n")
-                np.savetxt(f, data, delimiter=",", fmt="%.17g")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+            f.write(",".join(header) + "\n")
+            np.savetxt(f, data, delimiter=",", fmt="%.17g")
         return path
 
     @classmethod

@@ -20,6 +20,8 @@ import zipfile
 from functools import lru_cache
 from pathlib import Path
 
+from crawlerfeed.atomic import atomic_path
+
 from .c_models import C_DIR, MODELS_DIR, ExportError
 from .model_description import FmuSpec, build_description_xml, fmi2_xml, fmi3_xml
 
@@ -255,14 +257,11 @@ def build_fmu(spec: FmuSpec, fmi: int, out_path: str | os.PathLike) -> Path:
         so = Path(tmp) / f"{spec.model_identifier}.so"
         compile_shared(src, [n for n in names if n.endswith(".c")], so)
         md = fmi2_xml(spec, names) if fmi == 2 else fmi3_xml(spec)
-        out_path.parent.mkdir(parents=True, exist_ok=True)
-        part = out_path.with_name(out_path.name + ".part")
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+        with atomic_path(out_path) as part, zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
             zf.writestr("modelDescription.xml", md)
             zf.write(so, f"binaries/{plat}/{spec.model_identifier}.so")
             for name in names:
                 zf.write(src / name, f"sources/{name}")
             if fmi == 3:
                 zf.writestr("sources/buildDescription.xml", build_description_xml(spec.model_identifier, names))
-        os.replace(part, out_path)
     return out_path
