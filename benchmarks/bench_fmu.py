@@ -22,8 +22,6 @@ fmpy against the native master, all in the same run.
 from __future__ import annotations
 
 import argparse
-import ctypes
-import math
 import subprocess
 import sys
 import tempfile

@@ -6,8 +6,6 @@ in +x. The spring-damper outputs the force on body 1 (body 2 receives -F).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param, real_parameter

@@ -43,7 +43,7 @@ def _sets(items: list[str]) -> dict:
 
 def run(args) -> int:
     from .diagram_export import export_diagram
-    from .export import export_block, make_block, model_identifier  # noqa: F401
+    from .export import export_block, make_block
 
     out = Path(args.output)
     if out.suffix != ".fmu":

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from crawlerfeed.creep import constant_feed_arrays, moving_average, settling_time, sine_feed_arrays
+from crawlerfeed.creep import constant_feed_arrays, moving_average, sine_feed_arrays
 from crawlerfeed.results import Result
 from crawlerfeed.creep import constant_feed, sine_feed
 

@@ -560,7 +560,7 @@ def test_fmu_messages_stay_with_their_own_instance(tmp_path):
 
 
 def test_cli_run_with_a_bad_fmu_node_exits_2_without_traceback(good, pyfmus, tmp_path, capsys):
-    bad = BAD["zip-slip ../"][0](good[2], tmp_path / "slip.fmu")
+    BAD["zip-slip ../"][0](good[2], tmp_path / "slip.fmu")
     out = tmp_path / "r.csv"
     path = _write(tmp_path, f"""\
 experiment: {{stop: 0.01 s, step: 1 ms}}
