@@ -188,8 +188,8 @@ def test_console_script_in_a_separate_process(tmp_path):
     exe = Path(sys.executable).with_name("crawlerfeed")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "crawlerfeed.cli"]
     proc = subprocess.run(cmd + ["export-fmu", "gain", "--set", "k=3", "--fmi", "2", "-o", str(tmp_path / "g.fmu")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 0 and f"wrote {tmp_path / 'g.fmu'}" in proc.stdout, proc.stderr
     proc = subprocess.run(cmd + ["export-fmu", "gain", "--set", "k=x y", "-o", str(tmp_path / "h.fmu")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2 and "parameter 'k'" in proc.stderr and "Traceback" not in proc.stderr

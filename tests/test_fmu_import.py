@@ -582,6 +582,7 @@ connections: [src.y -> g.u]
     assert "node 'g'" in err and "fmi2DoStep failed at t = 0.003 s" in err and "Traceback" not in err
     assert out.exists()
     # and from a separate process, as a user runs it
+    # (cwd outside the checkout: its crawlerfeed/ folder would shadow the installed package)
     proc = subprocess.run([sys.executable, "-m", "crawlerfeed.cli", "run", str(tmp_path / "d.yaml"), "--quiet"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2 and "refusing to extract" in proc.stderr and "Traceback" not in proc.stderr
