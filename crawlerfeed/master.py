@@ -203,7 +203,7 @@ def simulate(diagram: Diagram, stop: float | None = None, step: float | None = N
         raise SimulationError(f"initialisation failed at t = {t0:g} s: {exc}", result(0, "failed")) from None
 
     bar = _progress_bar(steps, progress)
-    k, bad = 0, False
+    k, bad, finished = 0, False, False
     try:
         while k < steps and not bad:
             k_before = k
@@ -217,17 +217,28 @@ def simulate(diagram: Diagram, stop: float | None = None, step: float | None = N
                                       result(k_before, "failed")) from None
             if bar is not None:
                 bar.update(k - k_before)
+        finished = not bad
     finally:
         if bar is not None:
             bar.close()
+        _terminate(plan, quiet=not finished)
     if bad:
         last = rows[-1][0] if rows else t0
         raise SimulationError(f"non-finite value {_first_non_finite(plan)} at t = {t0 + k * h:.6g} s "
                               f"(finite at t = {last:.6g} s); the {len(rows)} rows before are kept",
                               result(k, "non-finite"))
-    for b in plan.blocks:
-        b.terminate()
     return result(k, "ok")
+
+
+def _terminate(plan: _Plan, quiet: bool) -> None:
+    """Terminate every block (releasing FMU instances); after a failure, a block that also
+    fails to terminate must not hide the first error."""
+    for b in plan.blocks:
+        try:
+            b.terminate()
+        except Exception:
+            if not quiet:
+                raise
 
 
 def _read(plan: _Plan, signal: str) -> float:

@@ -129,6 +129,24 @@ record: [x.y]
     assert t_fail == pytest.approx(0.640, abs=1.5e-3)
 
 
+def test_blocks_are_terminated_after_a_failed_run_too(tmp_path, monkeypatch):
+    path = tmp_path / "blowup.yaml"
+    path.write_text("""
+experiment: {stop: 1 s, step: 1e-3 s}
+nodes:
+  x: {type: integrator, parameters: {x0: 1}}
+  k: {type: gain, parameters: {k: 2000}}
+connections: [x.y -> k.u, k.y -> x.u]
+""")
+    d = load_diagram(path)
+    ended = []
+    for name, node in d.nodes.items():
+        monkeypatch.setattr(node.block, "terminate", lambda name=name: ended.append(name))
+    with pytest.raises(SimulationError):
+        simulate(d)
+    assert sorted(ended) == ["k", "x"]
+
+
 def test_result_csv_round_trip(two_masses, tmp_path):
     res = simulate(load_diagram(two_masses), stop=0.1)
     path = res.to_csv(tmp_path / "out" / "r.csv")
