@@ -106,18 +106,21 @@ record: [x1.y, x2.y]
     assert np.all(np.abs(amp_gs - 1) < w * h)
 
 
-def test_non_finite_run_stops_names_block_signal_and_time_and_keeps_rows(tmp_path):
-    # y' = 2000 y with forward steps of h = 1e-3 multiplies y by 3 each step: the gain's output
-    # 2000 * 3**k passes the largest double (1.8e308) at k = 640, i.e. t = 0.640 s
-    path = tmp_path / "blowup.yaml"
-    path.write_text("""
+# y' = 2000 y stepped forward: grows by 3 each step of 1 ms until it overflows
+BLOWUP = """
 experiment: {stop: 1 s, step: 1e-3 s}
 nodes:
   x: {type: integrator, parameters: {x0: 1}}
   k: {type: gain, parameters: {k: 2000}}
 connections: [x.y -> k.u, k.y -> x.u]
-record: [x.y]
-""")
+"""
+
+
+def test_non_finite_run_stops_names_block_signal_and_time_and_keeps_rows(tmp_path):
+    # y' = 2000 y with forward steps of h = 1e-3 multiplies y by 3 each step: the gain's output
+    # 2000 * 3**k passes the largest double (1.8e308) at k = 640, i.e. t = 0.640 s
+    path = tmp_path / "blowup.yaml"
+    path.write_text(BLOWUP + "record: [x.y]\n")
     with pytest.raises(SimulationError) as info:
         simulate(load_diagram(path))
     msg = str(info.value)
@@ -131,13 +134,7 @@ record: [x.y]
 
 def test_blocks_are_terminated_after_a_failed_run_too(tmp_path, monkeypatch):
     path = tmp_path / "blowup.yaml"
-    path.write_text("""
-experiment: {stop: 1 s, step: 1e-3 s}
-nodes:
-  x: {type: integrator, parameters: {x0: 1}}
-  k: {type: gain, parameters: {k: 2000}}
-connections: [x.y -> k.u, k.y -> x.u]
-""")
+    path.write_text(BLOWUP)
     d = load_diagram(path)
     ended = []
     for name, node in d.nodes.items():
