@@ -40,28 +40,6 @@ from crawlerfeed.master import simulate
 ROOT = Path(__file__).resolve().parents[1]
 H = 1e-4
 
-LAG_PY = '''
-import math
-from pythonfmu import Fmi2Causality, Fmi2Slave, Real
-
-
-class Lag(Fmi2Slave):
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.T = 0.01
-        self.u = 0.0
-        self.y = 0.0
-        self.register_variable(Real("T", causality=Fmi2Causality.parameter, variability="tunable"))
-        self.register_variable(Real("u", causality=Fmi2Causality.input))
-        self.register_variable(Real("y", causality=Fmi2Causality.output))
-
-    def do_step(self, current_time, step_size):
-        a = math.exp(-step_size / self.T)
-        self.y = a * self.y + (1.0 - a) * self.u
-        return True
-'''
-
-
 def best(fn, repeat: int) -> float:
     return min(fn() for _ in range(repeat))
 
@@ -159,8 +137,7 @@ def part_a(tmp: Path, steps: int, repeat: int) -> None:
     except ImportError:
         print("    pythonfmu not installed: no Python-inside FMU for contrast")
         return
-    script = tmp / "Lag.py"
-    script.write_text(LAG_PY)
+    script = ROOT / "tests" / "data" / "pythonfmu" / "Lag.py"
     proc = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(tmp)],
                           capture_output=True, text=True)
     if proc.returncode != 0:

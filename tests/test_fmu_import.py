@@ -44,57 +44,7 @@ from crawlerfeed.master import simulate  # noqa: E402
 
 # ------------------------------------------------------------------ pythonfmu models
 
-LAG_PY = '''
-import math
-from pythonfmu import Fmi2Causality, Fmi2Slave, Real
-
-
-class Lag(Fmi2Slave):
-    description = "first-order lag T y' = u - y, exact for an input held over the step"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.T = 0.05
-        self.u = 0.0
-        self.y = 0.0
-        self.register_variable(Real("T", causality=Fmi2Causality.parameter, variability="tunable"))
-        self.register_variable(Real("u", causality=Fmi2Causality.input))
-        self.register_variable(Real("y", causality=Fmi2Causality.output))
-
-    def do_step(self, current_time, step_size):
-        a = math.exp(-step_size / self.T)
-        self.y = a * self.y + (1.0 - a) * self.u
-        return True
-'''
-
-FAULTY_PY = '''
-import math
-from pythonfmu import Fmi2Causality, Fmi2Slave, Real
-
-
-class Faulty(Fmi2Slave):
-    description = "y = u until t_fail; then doStep fails (mode 0) or y is NaN (mode 1)"
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.t_fail = 1.0
-        self.mode = 0.0
-        self.u = 0.0
-        self.y = 0.0
-        self.register_variable(Real("t_fail", causality=Fmi2Causality.parameter, variability="tunable"))
-        self.register_variable(Real("mode", causality=Fmi2Causality.parameter, variability="tunable"))
-        self.register_variable(Real("u", causality=Fmi2Causality.input))
-        self.register_variable(Real("y", causality=Fmi2Causality.output))
-
-    def do_step(self, current_time, step_size):
-        if current_time >= self.t_fail - 1e-12:
-            if self.mode == 0.0:
-                return False
-            self.y = math.nan
-            return True
-        self.y = self.u
-        return True
-'''
+PYTHONFMU_MODELS = Path(__file__).resolve().parent / "data" / "pythonfmu"
 
 
 def _pythonfmu_build(script: Path, out: Path) -> Path:
@@ -108,10 +58,8 @@ def _pythonfmu_build(script: Path, out: Path) -> Path:
 def pyfmus(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("pythonfmu")
     out = {}
-    for name, text in (("Lag", LAG_PY), ("Faulty", FAULTY_PY)):
-        script = tmp / f"{name}.py"
-        script.write_text(text)
-        out[name] = _pythonfmu_build(script, tmp / "out")
+    for name in ("Lag", "Faulty"):
+        out[name] = _pythonfmu_build(PYTHONFMU_MODELS / f"{name}.py", tmp / "out")
     return out
 
 
