@@ -20,19 +20,15 @@ on a machine whose cores are busy, threaded LU factorisations of that size ran ~
 from __future__ import annotations
 
 import time as _time
-from contextlib import nullcontext
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from threadpoolctl import threadpool_limits
 
 from .diagram import Diagram
 from .errors import UserError
 from .results import Result
 
-try:  # optional: keeps BLAS single-threaded during the solve
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover - depends on the environment
-    threadpool_limits = None
 
 IMPLICIT = ("Radau", "BDF", "LSODA")
 _FD_REL = np.sqrt(np.finfo(float).eps)
@@ -165,7 +161,7 @@ def simulate_reference(diagram: Diagram, stop: float | None = None, method: str 
     stats = {}
     if asm.x0.size:
         extra = {"jac": asm.jac} if method in IMPLICIT else {}
-        with threadpool_limits(limits=1, user_api="blas") if threadpool_limits else nullcontext():
+        with threadpool_limits(limits=1, user_api="blas"):
             sol = solve_ivp(asm.rhs, (t0, t1), asm.x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
                             max_step=max_step or np.inf, **extra)
         if not sol.success:
