@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from . import __version__
@@ -46,5 +47,20 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def entry_point() -> None:
+    """The console script: main(), then exit past FMU binaries that are unsafe at a normal
+    exit (crawlerfeed.fmus.fmu_block.loaded_unsafe_at_exit), once all output is flushed."""
+    rc = main()
+    fmu_block = sys.modules.get("crawlerfeed.fmus.fmu_block")
+    if fmu_block is not None and fmu_block.loaded_unsafe_at_exit():
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(rc)
+    sys.exit(rc)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

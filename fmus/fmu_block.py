@@ -179,6 +179,19 @@ def fmi2_logger_proxy():
     return None if lib is None else ctypes.cast(lib.cf_fmi2_logger, ctypes.c_void_p).value
 
 
+# Binaries that corrupt the heap when the process exits normally with them loaded: PythonFMU
+# (0.7) frees its interpreter state from a C++ static destructor and reads it again from its
+# ELF destructor (a use after free, seen with fmpy alone as well; glibc then aborts about one
+# exit in ten). A process that loaded one ends with os._exit after flushing its output:
+# crawlerfeed.cli.entry_point does so, and so does the test suite (tests/conftest.py).
+_EXIT_HAZARDS: set[str] = set()
+
+
+def loaded_unsafe_at_exit() -> list[str]:
+    """The FMUs loaded in this process whose binaries are unsafe at a normal exit."""
+    return sorted(_EXIT_HAZARDS)
+
+
 def _release_states(holder: dict):
     for st in list(holder.get("states", ())):
         st.release()
@@ -244,6 +257,8 @@ class FMUBlock(Block):
             except Exception as exc:  # noqa: BLE001 - fmpy raises many kinds
                 raise FMUFileError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
             self.md = md
+            if str(md.generationTool or "").startswith("PythonFMU"):
+                _EXIT_HAZARDS.add(str(self.path))
             major = _major(str(md.fmiVersion))
             if major == 0:
                 raise FMUVersionError(f"{self.path}: FMI version {md.fmiVersion} is not supported (FMI 2.0 and 3.0 are)")

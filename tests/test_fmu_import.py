@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import gc
+import json
 import math
 import os
 import re
@@ -435,6 +436,32 @@ def test_good_fmu_of_the_bad_ones_loads(good, no_extraction):
         b.terminate()
         b.close()
     assert len(no_extraction) == 2
+
+
+def test_console_script_exits_cleanly_past_pythonfmu_binaries(pyfmus, tmp_path):
+    """PythonFMU's binary corrupts the heap at a normal process exit (a use after free in its
+    own exit code, seen with fmpy alone too): it is recorded when loaded, and the console
+    script then ends with os._exit after flushing, so the output is complete and the exit
+    code is the run's. Three runs: unguarded, about one exit in ten aborted (exit 134)."""
+    from crawlerfeed.fmus.fmu_block import loaded_unsafe_at_exit
+
+    FMUBlock("lag", pyfmus["Lag"]).close()
+    assert str(pyfmus["Lag"]) in loaded_unsafe_at_exit()
+    path = _write(tmp_path, f"""\
+experiment: {{stop: 0.1 s, step: 1 ms}}
+nodes:
+  src: {{type: constant, parameters: {{value: 1}}}}
+  lag: {{fmu: {pyfmus['Lag']}, parameters: {{T: 0.05}}}}
+connections: [src.y -> lag.u]
+record: [lag.y]
+""")
+    exe = Path(sys.executable).with_name("crawlerfeed")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "crawlerfeed.cli"]
+    for _ in range(3):
+        proc = subprocess.run(cmd + ["run", str(path), "--json", "--quiet"], capture_output=True, text=True,
+                              timeout=120, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        assert json.loads(proc.stdout)["final"]["lag.y"] == pytest.approx(1 - math.exp(-2), rel=1e-12)
 
 
 def test_failing_dostep_is_named_with_node_and_time(pyfmus, tmp_path, io):
