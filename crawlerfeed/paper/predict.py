@@ -1,4 +1,4 @@
-"""The prediction runs R3–R6 of docs/plans/identification-2.md §5 (kept by identification-3.md),
+"""The prediction runs R3–R6 of docs/plans/identification-2.md §5 (kept by identification-3.md and -4.md),
 judged once by its rules on the scenario defaults (the identified set), runs in parallel on crawlerfeed.executors.
 
 Runs from rest, 12 s, recorded every 1e-3 s; the transient (t < 3 s) reported apart from the
@@ -53,7 +53,7 @@ def _rms_after(t, x, V):
     return float(np.sqrt(np.mean(x[m] ** 2)) / V)
 
 
-def predict(jobs=None, scheduler=None, out="docs/plans/identification-3-predictions.json", log=print) -> dict:
+def predict(jobs=None, scheduler=None, out="docs/plans/identification-4-predictions.json", log=print) -> dict:
     from ..executors import make_executor
     from .creep import constant_feed_arrays, sine_feed_arrays
 
@@ -117,5 +117,5 @@ def register(sub) -> None:
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--jobs", type=int, default=None)
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
-    p.add_argument("--out", default="docs/plans/identification-3-predictions.json")
+    p.add_argument("--out", default="docs/plans/identification-4-predictions.json")
     p.set_defaults(func=lambda a: predict(a.jobs, a.scheduler, a.out) and 0)

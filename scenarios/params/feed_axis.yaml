@@ -1,6 +1,6 @@
 description: >
   Parameters of the crawler guide rail dual drive feed axis (docs/MODEL.md section 4; the paper's
-  Table 1 is lost; the identification: docs/identification.md). Tags: S sourced, D derived from S values, A assumed, C identified (docs/plans/identification-3.md).
+  Table 1 is lost; the identification: docs/identification.md). Tags: S sourced, D derived from S values, A assumed, C identified (docs/plans/identification-4.md).
   The first identification is kept as the sets *_id1 (scenarios single_drive_id1.yaml, dual_drive_id1.yaml). Set names are applied whole to the blocks of the
   same parameter names: screw_A -> screw_beam, motor_A/motor_B + drive_gains (or drive_gains_stiff) -> motor_loop,
   rail_B + rail_support_friction + crawler_B -> crawler_belt, table_rail_friction -> lugre,
@@ -46,10 +46,10 @@ parameter_sets:
     i_max: {value: 15 A, tag: D, source: "peak torque 9.54 N*m / K_t"}
     U_dc: {value: 310 V, tag: A, source: "DC bus of a 200 V class drive"}
 
-  drive_gains:           # the identified set (docs/plans/identification-3.md; T3 missed by 0.08 s)
-    K_pp: {value: 3.83362 1/s, tag: C, source: "position P, no feedforward; U6 identified on T1 + T3, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s)"}
-    K_vp: {value: 0.0223794 A*s/rad, tag: C, source: "velocity PI, crossover f_v = 4.586 Hz identified (U1) on T1 + T3: 2*pi*f_v*J_total/K_t, J_total = 4.94e-4 kg*m^2, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s)"}
-    T_i: {value: 0.0436145 s, tag: D, source: "velocity PI integral time tied to the crossover: T_i = 0.2/f_v"}
+  drive_gains:           # the identified set (docs/plans/identification-4.md, accepted)
+    K_pp: {value: 4.173063 1/s, tag: C, source: "position P, no feedforward; U6 identified on T1 + T3, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted)"}
+    K_vp: {value: 0.02279259 A*s/rad, tag: C, source: "velocity PI, crossover f_v = 4.670 Hz identified (U1) on T1 + T3: 2*pi*f_v*J_total/K_t, J_total = 4.94e-4 kg*m^2, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted)"}
+    T_i: {value: 0.04282388 s, tag: D, source: "velocity PI integral time tied to the crossover: T_i = 0.2/f_v"}
     K_cp: {value: 30.1 V/A, tag: D, source: "current PI, 1 kHz: 2*pi*1000*L"}
     K_ci: {value: 4235 V/(A*s), tag: D, source: "current PI zero on R/L: K_cp*R/L"}
 
@@ -70,18 +70,18 @@ parameter_sets:
     sigma1: {value: 3e3 N*s/m, tag: A, source: "docs/MODEL.md section 4"}
     sigma2: {value: 200 N*s/m, tag: A, source: "docs/MODEL.md section 4"}
     Fc: {value: 15 N, tag: A, source: "docs/MODEL.md section 4"}
-    Fs: {value: 88.94 N, tag: C, source: "static friction, U2 identified, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s); Fs/Fc = 5.9: above the 2-3 usual for lubricated steel (a credibility flag, docs/MODEL.md section 7)"}
-    vs: {value: 1.9378 mm/s, tag: C, source: "Stribeck velocity, U3 identified, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s)"}
-    vd: {value: 0.64598 mm/s, tag: D, source: "sigma1(v) = sigma1 exp(-(v/vd)^2): the largest vd with sigma1(v)|v g'(v)|/g(v) <= sigma2 at every v (rule D1, docs/identification.md)"}
+    Fs: {value: 88.77753 N, tag: C, source: "static friction, U2 identified, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted); Fs/Fc = 5.9: above the 2-3 usual for lubricated steel (a credibility flag, docs/MODEL.md section 7)"}
+    vs: {value: 1.93678 mm/s, tag: C, source: "Stribeck velocity, U3 identified, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted)"}
+    vd: {value: 0.645777 mm/s, tag: D, source: "sigma1(v) = sigma1 exp(-(v/vd)^2): the largest vd with sigma1(v)|v g'(v)|/g(v) <= sigma2 at every v (rule D1, docs/identification.md)"}
 
   rail_support_friction:
     sigma0: {value: 3.16e6 N/m, tag: A, source: "pre-sliding stiffness, range 1e6-1e7 N/m (Fc/sigma0 1.5-15 um; docs/identification-damping.md M5), log-middle; fixed before the fit (docs/plans/identification-2.md section 0)"}
     sigma1: {value: 3e3 N*s/m, tag: A, source: "docs/MODEL.md section 4"}
     sigma2: {value: 100 N*s/m, tag: A, source: "docs/MODEL.md section 4"}
     Fc: {value: 6 N, tag: A, source: "docs/MODEL.md section 4"}
-    Fs: {value: 70.959 N, tag: C, source: "static friction, U4 identified, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s); Fs/Fc = 12: above the 2-3 usual for lubricated steel (a credibility flag, docs/MODEL.md section 7)"}
-    vs: {value: 1.0876 mm/s, tag: C, source: "Stribeck velocity, U5 identified, docs/plans/identification-3.md (result identification-3-result.json: T1, T2 met, T3 missed by 0.08 s)"}
-    vd: {value: 0.24248 mm/s, tag: D, source: "sigma1(v) = sigma1 exp(-(v/vd)^2): the largest vd with sigma1(v)|v g'(v)|/g(v) <= sigma2 at every v (rule D1, docs/identification.md)"}
+    Fs: {value: 69.88702 N, tag: C, source: "static friction, U4 identified, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted); Fs/Fc = 11.6: above the 2-3 usual for lubricated steel (a credibility flag, docs/MODEL.md section 7)"}
+    vs: {value: 1.12467 mm/s, tag: C, source: "Stribeck velocity, U5 identified, docs/plans/identification-4.md (result identification-4-result.json: T1-T4 met, accepted)"}
+    vd: {value: 0.25092 mm/s, tag: D, source: "sigma1(v) = sigma1 exp(-(v/vd)^2): the largest vd with sigma1(v)|v g'(v)|/g(v) <= sigma2 at every v (rule D1, docs/identification.md)"}
 
   # ---- identified-1: the first identification (docs/identification.md), kept whole as a labelled
   # alternative (scenarios single_drive_id1.yaml, dual_drive_id1.yaml); not the default.
