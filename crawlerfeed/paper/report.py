@@ -59,17 +59,18 @@ def render_readme_table(report: dict) -> str:
     return "\n".join(lines + ["", END]) + "\n"
 
 
-def readme_table(text: str) -> str:
-    """The generated block of a README text (markers included)."""
-    if BEGIN not in text or END not in text:
-        raise UserError(f"the README has no generated table (markers {BEGIN!r} ... {END!r})")
-    a = text.index(BEGIN)
-    return text[a:text.index(END, a) + len(END)] + "\n"
+def readme_table(text: str, begin: str = BEGIN, end: str = END) -> str:
+    """The generated block of a README text between `begin` and `end` (markers included)."""
+    if begin not in text or end not in text:
+        raise UserError(f"the README has no generated table (markers {begin!r} ... {end!r})")
+    a = text.index(begin)
+    return text[a:text.index(end, a) + len(end)] + "\n"
 
 
-def update_readme(path: Path, table: str) -> None:
+def update_readme(path: Path, table: str, begin: str = BEGIN, end: str = END) -> None:
+    """Replace the generated block between `begin` and `end` of file `path` by `table`."""
     text = Path(path).read_text()
-    old = readme_table(text)
+    old = readme_table(text, begin, end)
     write_text_files({Path(path): text.replace(old, table, 1)})
 
 

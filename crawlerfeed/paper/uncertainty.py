@@ -169,56 +169,95 @@ def monte_carlo(samples: int, out: str, jobs=None, scheduler=None, seed: int = 1
                 f"{row['vcr_dual_mm_s']:.3f} mm/s, {row['wall_s']:.0f} s")
 
 
-def mc_table(path: str) -> str:
-    """The Monte Carlo's markdown table: distributions, mechanisms, fractions per conclusion."""
+def mc_stats(path: str) -> dict | None:
+    """The Monte Carlo's numbers from its CSV rows: n, V_cr quantiles, fractions per conclusion;
+    None without rows. A drive smooth at every speed its bisection tried counts its V_cr as the
+    range's lower end (1.0 / 0.4 mm/s)."""
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     if not rows:
-        return "no Monte Carlo samples yet"
+        return None
+
     def col(k):
         return np.array([float(r[k]) if r[k] not in ("", "nan") else np.nan for r in rows])
+
     vs, vd, fs, fd = col("vcr_single_mm_s"), col("vcr_dual_mm_s"), col("f_single_hz"), col("f_dual_hz")
-    n = len(rows)
-    # smooth at every speed the bisection tried: V_cr is at most the lower end of its range
+    smooth = {}
     for v, lo, key in ((vs, 1.0, "single"), (vd, 0.4, "dual")):
-        none = np.array([np.isnan(x) and "no creeping speed between " + f"{lo:g}" in r["note"] for x, r in zip(v, rows)])
+        none = np.array([np.isnan(x) and f"no creeping speed between {lo:g}" in r["note"] for x, r in zip(v, rows)])
         v[none] = lo
-        nones = int(none.sum())
-        if key == "single":
-            n_none_s = nones
-        else:
-            n_none_d = nones
+        smooth[key] = int(none.sum())
+
     def q(x):
         x = x[np.isfinite(x)]
         return " / ".join(f"{v:.2f}" for v in np.percentile(x, [5, 25, 50, 75, 95])) if len(x) else "—"
-    def frac(m):
-        return f"{100 * np.mean(m):.1f} %"
+
     flag = {k: np.array([r[k] == "True" for r in rows]) for k in ("R3", "R4", "R5", "R6")}
-    lines = [f"Monte Carlo over the tag-A ranges ({n} samples; procedure: docs/plans/identification-2.md §6):", "",
-             "| quantity | 5 / 25 / 50 / 75 / 95 % | |", "|---|---|---|",
-             f"| V_cr single [mm/s] | {q(vs)} | within 2.5 ± 0.1: {frac(np.abs(vs - 2.5) <= 0.1)} |",
-             f"| V_cr dual [mm/s] | {q(vd)} | within 1.2 ± 0.1: {frac(np.abs(vd - 1.2) <= 0.1)} |",
-             "", f"Samples smooth at every speed tried (V_cr counted as the range's lower end, 1.0 / 0.4 mm/s): "
-             f"single {n_none_s}, dual {n_none_d}; samples without a bracket otherwise: "
-             f"{int(np.isnan(vs).sum() + np.isnan(vd).sum())}.",
-             "", "| conclusion | holds in |", "|---|---|",
-             f"| single V_cr by stick–slip (< {MECHANISM_HZ:g} Hz) | {frac(fs < MECHANISM_HZ)} |",
-             f"| dual V_cr by stick–slip | {frac(fd < MECHANISM_HZ)} |",
-             f"| dual below single | {frac(vd < vs)} |",
-             f"| R3 (dual smooth at 2.5 mm/s) | {frac(flag['R3'])} |",
-             f"| R4 (overshoot ≤ 5 % at single 3.8, dual 1.8) | {frac(flag['R4'])} |",
-             f"| R5 (dual fluctuates less at 3.8, t ≥ 3 s) | {frac(flag['R5'])} |",
-             f"| R6 (sine 2.5 mm/s: dual fluctuates less) | {frac(flag['R6'])} |",
-             f"| all of them | {frac((vd < vs) & (fs < MECHANISM_HZ) & (fd < MECHANISM_HZ) & flag['R3'] & flag['R4'] & flag['R5'] & flag['R6'])} |",
-             f"| all but R5 | {frac((vd < vs) & (fs < MECHANISM_HZ) & (fd < MECHANISM_HZ) & flag['R3'] & flag['R4'] & flag['R6'])} |"]
-    if "sigma0_A" in rows[0] and rows[0]["sigma0_A"]:
-        lines += ["", "| chain flutter at V_cr (f ≥ 50 Hz) | σ0 ≤ 3.16e6 N/m | σ0 > 3.16e6 N/m |", "|---|---|---|"]
+    stick = (fs < MECHANISM_HZ) & (fd < MECHANISM_HZ)
+    conclusions = {
+        f"single V_cr by stick–slip (< {MECHANISM_HZ:g} Hz)": fs < MECHANISM_HZ,
+        "dual V_cr by stick–slip": fd < MECHANISM_HZ,
+        "dual below single": vd < vs,
+        "R3 (dual smooth at 2.5 mm/s)": flag["R3"],
+        "R4 (overshoot ≤ 5 % at single 3.8, dual 1.8)": flag["R4"],
+        "R5 (dual fluctuates less at 3.8, t ≥ 3 s)": flag["R5"],
+        "R6 (sine 2.5 mm/s: dual fluctuates less)": flag["R6"],
+        "all of them": (vd < vs) & stick & flag["R3"] & flag["R4"] & flag["R5"] & flag["R6"],
+        "all but R5": (vd < vs) & stick & flag["R3"] & flag["R4"] & flag["R6"],
+    }
+    flutter = []
+    if rows[0].get("sigma0_A"):
         for drive, f, key in (("single", fs, "sigma0_A"), ("dual", fd, "sigma0_B")):
             s0 = col(key)
-            lo, hi = s0 <= 3.16e6, s0 > 3.16e6
-            lines.append(f"| {drive} (its contact's σ0) | {frac(f[lo] >= MECHANISM_HZ) if lo.any() else '—'} of {int(lo.sum())} "
-                         f"| {frac(f[hi] >= MECHANISM_HZ) if hi.any() else '—'} of {int(hi.sum())} |")
+            flutter.append((drive, *[(float(np.mean(f[m] >= MECHANISM_HZ)) if m.any() else None, int(m.sum()))
+                                     for m in (s0 <= 3.16e6, s0 > 3.16e6)]))
+    return {"n": len(rows), "vcr": {"single": (q(vs), float(np.mean(np.abs(vs - 2.5) <= 0.1))),
+                                    "dual": (q(vd), float(np.mean(np.abs(vd - 1.2) <= 0.1)))},
+            "smooth": smooth, "unbracketed": int(np.isnan(vs).sum() + np.isnan(vd).sum()),
+            "conclusions": {k: float(np.mean(m)) for k, m in conclusions.items()}, "flutter": flutter}
+
+
+def _pct(x: float | None) -> str:
+    return "—" if x is None else f"{100 * x:.1f} %"
+
+
+def mc_table(path: str) -> str:
+    """The Monte Carlo's markdown tables: distributions, mechanisms, fractions per conclusion."""
+    st = mc_stats(path)
+    if st is None:
+        return "no Monte Carlo samples yet"
+    (qs, ins), (qd, ind) = st["vcr"]["single"], st["vcr"]["dual"]
+    lines = [f"Monte Carlo over the tag-A ranges ({st['n']} samples; procedure: docs/plans/identification-2.md §6):", "",
+             "| quantity | 5 / 25 / 50 / 75 / 95 % | |", "|---|---|---|",
+             f"| V_cr single [mm/s] | {qs} | within 2.5 ± 0.1: {_pct(ins)} |",
+             f"| V_cr dual [mm/s] | {qd} | within 1.2 ± 0.1: {_pct(ind)} |",
+             "", f"Samples smooth at every speed tried (V_cr counted as the range's lower end, 1.0 / 0.4 mm/s): "
+             f"single {st['smooth']['single']}, dual {st['smooth']['dual']}; samples without a bracket otherwise: "
+             f"{st['unbracketed']}.", "", "| conclusion | holds in |", "|---|---|"]
+    lines += [f"| {k} | {_pct(v)} |" for k, v in st["conclusions"].items()]
+    if st["flutter"]:
+        lines += ["", "| chain flutter at V_cr (f ≥ 50 Hz) | σ0 ≤ 3.16e6 N/m | σ0 > 3.16e6 N/m |", "|---|---|---|"]
+        lines += [f"| {drive} (its contact's σ0) | {_pct(a)} of {na} | {_pct(b)} of {nb} |"
+                  for drive, (a, na), (b, nb) in st["flutter"]]
     return "\n".join(lines)
+
+
+README_BEGIN = "<!-- monte-carlo: generated by crawlerfeed uncertainty table --readme README.md -->"
+README_END = "<!-- monte-carlo: end -->"
+
+
+def mc_summary(path: str) -> str:
+    """The front page's one Monte Carlo table, markers included: V_cr quantiles and the fraction
+    of samples for which each conclusion holds."""
+    st = mc_stats(path)
+    if st is None:
+        return f"{README_BEGIN}\n\nno Monte Carlo samples yet\n\n{README_END}\n"
+    (qs, ins), (qd, ind) = st["vcr"]["single"], st["vcr"]["dual"]
+    lines = [README_BEGIN, "", "| over the tag-A ranges, " + f"{st['n']} samples | 5 / 25 / 50 / 75 / 95 %, or holds in |",
+             "|---|---|", f"| V_cr single [mm/s] | {qs} (2.5 ± 0.1 in {_pct(ins)}) |",
+             f"| V_cr dual [mm/s] | {qd} (1.2 ± 0.1 in {_pct(ind)}) |"]
+    lines += [f"| {k} | {_pct(v)} |" for k, v in st["conclusions"].items()]
+    return "\n".join(lines + ["", README_END]) + "\n"
 
 
 def stored_table(path: str | Path | None = None) -> str | None:
@@ -301,6 +340,8 @@ def register(sub) -> None:
     p.add_argument("--csv", default=MC_CSV, help="Monte Carlo rows (appended)")
     p.add_argument("--jobs", type=int, default=None)
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    p.add_argument("--readme", default=None, metavar="FILE",
+                   help="table: also write the compact table between the Monte Carlo markers of FILE (README.md)")
 
     def run(a):
         if a.what == "profiles":
@@ -311,6 +352,10 @@ def register(sub) -> None:
             monte_carlo(a.samples, a.csv, a.jobs, a.scheduler)
         else:
             print(mc_table(a.csv))
+            if a.readme:
+                from .report import update_readme
+
+                update_readme(Path(a.readme), mc_summary(a.csv), README_BEGIN, README_END)
         return 0
 
     p.set_defaults(func=run)
