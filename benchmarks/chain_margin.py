@@ -4,7 +4,7 @@ Run:  python benchmarks/chain_margin.py [--jobs 2]
 
 For each corner of (pre-sliding stiffness sigma0 of both LuGre contacts, the screw's modal
 damping zeta) and each drive setting (the first identified set; a stiff-servo, large-stiction
-candidate of the kind T1 + T3 need), the growth rate [1/s] of the least-damped eigenvalue above
+candidate of the kind T1 + T3 need; the identified set of identification 4), the growth rate [1/s] of the least-damped eigenvalue above
 50 Hz over 16 feeds from 0.1 to 10 mm/s, single and dual drive (crawlerfeed.paper.axis_params.margin).
 """
 
@@ -20,9 +20,11 @@ ROOT = Path(__file__).resolve().parent.parent
 SINGLE, DUAL = str(ROOT / "scenarios" / "single_drive.yaml"), str(ROOT / "scenarios" / "dual_drive.yaml")
 SETTINGS = {
     "first identified set (f_v 1.25 Hz, Fs_A 35 N, vs_A 1.8, Fs_B 25 N, vs_B 0.8 mm/s)":
-        dict(f_v=1.25, Fs_A=35.0, vs_A=1.8e-3, Fs_B=25.0, vs_B=0.8e-3),
+        dict(f_v=1.25, Fs_A=35.0, vs_A=1.8e-3, Fs_B=25.0, vs_B=0.8e-3, K_pp=2.0),
     "stiff candidate (f_v 4 Hz, Fs_A 80 N, vs_A 1.5, Fs_B 50 N, vs_B 1.0 mm/s)":
-        dict(f_v=4.0, Fs_A=80.0, vs_A=1.5e-3, Fs_B=50.0, vs_B=1.0e-3),
+        dict(f_v=4.0, Fs_A=80.0, vs_A=1.5e-3, Fs_B=50.0, vs_B=1.0e-3, K_pp=2.0),
+    "identified set (identification 4: f_v 4.67 Hz, K_pp 4.17 1/s, Fs_A 88.8 N, vs_A 1.94, Fs_B 69.9 N, vs_B 1.12 mm/s)":
+        dict(f_v=4.670291, K_pp=4.173063, Fs_A=88.77753, vs_A=1.936778e-3, Fs_B=69.88702, vs_B=1.124670e-3),
 }
 SIGMA0 = (1e6, 3.16e6, 1e7)  # N/m
 ZETA = (0.01, 0.022, 0.05)
