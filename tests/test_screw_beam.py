@@ -248,7 +248,12 @@ def test_modal_all_modes_against_the_45_digit_zoh_map():
     scen = Path(__file__).resolve().parents[1] / "scenarios" / "dual_drive_id1.yaml"
     dense = load_diagram(scen, {"screw.stepping": "dense"}).nodes["screw"].block
     A, B, _ = dense.state_space()
-    assert np.array_equal(A, g["A"]) and np.array_equal(B, g["B"]), "regenerate the golden map"
+    # the assembled A depends on the BLAS kernels in its last bits (1.3e-16 of max|A| on an AMD
+    # EPYC against the machine that stored it); a perturbation that small moves the exact map by
+    # ~1e-16 relative, seven orders below the 1e-9 limit, so the stored map is still the truth
+    scale = np.abs(g["A"]).max()
+    assert np.allclose(A, g["A"], rtol=0.0, atol=1e-14 * scale) and np.array_equal(B, g["B"]), \
+        "regenerate the golden map"
     n, h = A.shape[0], float(g["h"])
     sb_zoh = sb.zoh
     sb.zoh = lambda A_, B_, h_: (g["E"][:, :n].copy(), g["E"][:, n:].copy())
