@@ -30,14 +30,15 @@ import math
 
 import numpy as np
 
+from crawlerfeed.linalg_cache import eig, eigh  # scipy's, remembered by content (no scipy import)
+
 
 class ChainModes:
     """Rigid mode + complex elastic modes of (M, C, K, Bf, Cy), sorted by |lambda| (rad/s)."""
 
     def __init__(self, M, C, K, Bf, Cy, where: str = "chain"):
         n = M.shape[0]
-        import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-        w2, Phi = scipy.linalg.eigh(K, M)                        # Phi^T M Phi = I, Phi^T K Phi = w^2
+        w2, Phi = eigh(K, M)                                    # Phi^T M Phi = I, Phi^T K Phi = w^2
         i0 = int(np.argmin(np.abs(w2)))
         phi, Pe = Phi[:, i0], np.delete(Phi, i0, axis=1)
         w = np.sqrt(np.delete(w2, i0))
@@ -51,7 +52,7 @@ class ChainModes:
         Ae[ne:, :ne] = -np.diag(w)
         Ae[ne:, ne:] = -(Pe.T @ C @ Pe)
         Be = np.vstack([np.zeros((ne, Bf.shape[1])), Pe.T @ Bf])
-        lam, V = scipy.linalg.eig(Ae)
+        lam, V = eig(Ae)
         self.cond = float(np.linalg.cond(V))
         if not np.isfinite(self.cond) or self.cond > 1e8:
             raise ValueError(f"{where}: the elastic modes are (nearly) defective (condition {self.cond:.1e})")

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from crawlerfeed.block import Block, BlockError, Continuous, inp, out, param
+from crawlerfeed.linalg_cache import expm
 
 from .dahl import DAHL_ALPHA, DahlLaw
 from .elastoplastic import EP_ZBA, ElastoPlasticLaw, check_zba
@@ -125,8 +126,7 @@ class CrawlerBelt(Block):
             A, B = self.linear_part()
             Z = np.zeros((6, 6))
             Z[:4, :4], Z[:4, 4:] = A, B
-            import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-            E = scipy.linalg.expm(Z * (h / self.n_sub))
+            E = expm(Z * (h / self.n_sub))   # scipy's, remembered by content (no scipy import)
             d = tuple(tuple(float(v) for v in row) for row in E[:4])
             self._cache[h] = d
         self._P = d

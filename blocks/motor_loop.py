@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from crawlerfeed.block import Block, Continuous, inp, out, param
+from crawlerfeed.linalg_cache import expm
 
 _tanh = math.tanh
 
@@ -125,8 +126,7 @@ class MotorLoop(Block):
                         A, B = self.mode_matrices(isat, usat)
                         Z = np.zeros((7, 7))
                         Z[:3, :3], Z[:3, 3:] = A, B
-                        import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-                        E = scipy.linalg.expm(Z * hh)
+                        E = expm(Z * hh)   # scipy's, remembered by content (no scipy import)
                         d[(hh == h, isat, usat)] = tuple(tuple(float(v) for v in row) for row in E[:3])
             self._cache[h] = d
         self._d = d

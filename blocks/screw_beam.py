@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from crawlerfeed.block import Block, Continuous, inp, out, param
+from crawlerfeed.linalg_cache import eigh
 from crawlerfeed.blocks.screw_fe import ramp, rod_assemble, rod_element, rod_matrices, zoh
 from crawlerfeed.blocks.screw_modal import DEFAULT_CUTOFF, ModalStepping
 
@@ -157,8 +158,7 @@ class ScrewBeam(ModalStepping, Block):
         p, N, n = self.p, self.N, self.n
         Kr, Mr = rod_assemble(N, self.L, float(p["E"]), float(p["G"]), float(p["rho"]), float(p["d"]))
         Kr[0, 0] += float(p["k_b"])                          # fixed-end bearing on u_0
-        import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-        w2, V = scipy.linalg.eigh(Kr, Mr)
+        w2, V = eigh(Kr, Mr)         # scipy's, remembered by content: a second load imports no scipy
         w = np.sqrt(np.clip(w2, 0.0, None))
         elastic = w > 1e-6 * w.max()                         # drop the rigid screw rotation
         Ve = V[:, elastic]

@@ -1,13 +1,16 @@
 """Finite elements and exact discretisations of the ball-screw chain (blocks/screw_beam.py):
 two-node rod elements (axial u and torsion th, consistent mass; docs/MODEL.md section 3),
 their assembly, the bare rod with end conditions (for validation), and the exact
-zero-order-hold and ramp responses of x' = A x + B u (scipy expm of augmented matrices)."""
+zero-order-hold and ramp responses of x' = A x + B u (scipy expm of augmented matrices,
+remembered by content: crawlerfeed/linalg_cache.py)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from crawlerfeed.linalg_cache import expm  # scipy's, remembered by content (no scipy import)
 
 
 def rod_element(l: float, EA: float, GJ: float, rhoA: float, rhoJ: float):
@@ -58,8 +61,7 @@ def ramp(A: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
     n = A.shape[0]
     Z = np.zeros((n + 2, n + 2))
     Z[:n, :n], Z[:n, n], Z[n, n + 1] = A, b, 1.0
-    import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-    return scipy.linalg.expm(Z * h)[:n, n + 1]
+    return expm(Z * h)[:n, n + 1]
 
 
 def zoh(A: np.ndarray, B: np.ndarray, h: float):
@@ -68,6 +70,5 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float):
     Z = np.zeros((n + m, n + m))
     Z[:n, :n] = A
     Z[:n, n:] = B
-    import scipy.linalg  # here: importing scipy costs a command's start 0.3-1.5 s
-    E = scipy.linalg.expm(Z * h)
+    E = expm(Z * h)
     return E[:n, :n], E[:n, n:]

@@ -13,6 +13,11 @@ folder (default: memo/ in the user's cache folder, $XDG_CACHE_HOME/crawlerfeed o
 ~/.cache/crawlerfeed, beside the compile cache: nothing is left in the temporary folder) is
 created private; a folder
 or file another user owns, or others can write, is not read.
+
+Arrays (numbers a JSON file would not hold compactly: a modal basis, a matrix exponential)
+are kept by an ArrayStore, one file per question under arrays/ in the same folder, each
+with the SHA-256 of its content, verified when read: a file cut short, altered, or stored
+for another question is computed again and replaced, never used.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import atexit
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import stat
 from pathlib import Path
@@ -30,6 +36,7 @@ from .errors import Location
 from .userdirs import cache_home
 
 LIMIT = 20_000  # entries per store: a sweep over many written values cannot grow it without bound
+ARRAY_FILES = 4_000  # files an ArrayStore keeps; past that the least recently used half goes
 
 
 def folder() -> Path | None:
@@ -117,6 +124,137 @@ class Store:
             os.replace(tmp, path)
             self._added.clear()
         except (OSError, ValueError, TypeError):
+            pass
+
+
+class ArrayStore:
+    """Arrays of one kind: remembered(key, compute) -> compute()'s tuple of numpy arrays,
+    bit for bit and in the same memory order (C or Fortran), read back from a verified file
+    by the next process that asks. Answers with an array in neither order, or of a dtype
+    that is not plain numbers, are computed every time.
+
+    File (arrays/<kind>-<tag hash>-<key>.arrays): one JSON line {"key", "arrays": [[dtype,
+    shape, order], ...], "sha256"} and the arrays' bytes; sha256 is that of the key, the
+    array list and the bytes."""
+
+    def __init__(self, kind: str, tag: Callable[[], str | None]):
+        self.kind, self._tag = kind, tag      # tag() -> None: nothing to key on, nothing kept
+        self._tag_hash: str | None = None
+
+    def path(self, key: str) -> Path | None:
+        d = folder()
+        if d is None:
+            return None
+        if self._tag_hash is None:
+            tag = self._tag()
+            if tag is None:
+                return None
+            self._tag_hash = hashlib.sha256(tag.encode()).hexdigest()[:16]
+        return d / "arrays" / f"{self.kind}-{self._tag_hash}-{key}.arrays"
+
+    def remembered(self, key: str, compute: Callable[[], tuple]) -> tuple:
+        path = self.path(key)
+        if path is not None:
+            found = _read_arrays(path, key)
+            if found is not None:
+                return found
+        value = tuple(compute())
+        if path is not None:
+            _write_arrays(path, key, value)
+        return value
+
+
+def _layout(a) -> str | None:
+    """'C' or 'F' (the order the array's bytes are kept in), None for a strided view or a
+    dtype that is not plain numbers (object, structured, ...)."""
+    if a.dtype.kind not in "biufc" or a.dtype.fields is not None:
+        return None
+    if a.flags.c_contiguous:
+        return "C"
+    return "F" if a.flags.f_contiguous else None
+
+
+def _seal(key: str, meta: list, body: bytes) -> str:
+    h = hashlib.sha256(key.encode() + b"\0" + json.dumps(meta).encode() + b"\0")
+    h.update(body)
+    return h.hexdigest()
+
+
+def _read_arrays(path: Path, key: str) -> tuple | None:
+    """The arrays kept in `path` for `key`, or None (absent, untrusted, not this key's,
+    not matching its SHA-256: computed again)."""
+    try:
+        if not _trusted(path.parent) or not _trusted(path):
+            return None
+        data = path.read_bytes()
+    except OSError:
+        return None
+    try:
+        import numpy as np
+
+        end = data.index(b"\n")
+        head = json.loads(data[:end])
+        meta, body = head["arrays"], memoryview(data)[end + 1:]
+        if head["key"] != key or head["sha256"] != _seal(key, meta, body):
+            return None
+        out, at = [], 0
+        for dtype, shape, order in meta:
+            dt = np.dtype(dtype)
+            if not all(type(k) is int and k >= 0 for k in shape):
+                return None
+            n = dt.itemsize * math.prod(shape)
+            if order not in ("C", "F") or dt.kind not in "biufc" or at + n > len(body):
+                return None
+            flat = np.frombuffer(body, dt, count=n // dt.itemsize, offset=at)
+            out.append(flat.reshape(shape, order=order).copy(order=order))  # own, aligned, writable
+            at += n
+        if at != len(body):
+            return None
+    except (ValueError, TypeError, KeyError, UnicodeDecodeError):
+        return None
+    try:
+        os.utime(path)  # used: the last to go when the folder is pruned
+    except OSError:
+        pass
+    return tuple(out)
+
+
+def _write_arrays(path: Path, key: str, value: tuple) -> None:
+    """Keep `value` in `path` (atomically, private); never raises."""
+    try:
+        orders = [_layout(a) for a in value]
+        if None in orders:
+            return
+        meta = [[a.dtype.str, list(a.shape), o] for a, o in zip(value, orders)]
+        body = b"".join(a.tobytes(order=o) for a, o in zip(value, orders))
+        head = json.dumps({"key": key, "arrays": meta, "sha256": _seal(key, meta, body)}).encode()
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        if not _trusted(path.parent) or not _trusted(path):
+            return
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.part")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(head + b"\n" + body)
+        os.replace(tmp, path)
+        _prune(path.parent)
+    except (OSError, ValueError, TypeError, AttributeError):
+        pass
+
+
+def _prune(where: Path) -> None:
+    """More than ARRAY_FILES files: remove the least recently used half."""
+    files = [p for p in where.iterdir() if p.suffix == ".arrays"]
+    if len(files) <= ARRAY_FILES:
+        return
+    def used(p):
+        try:
+            return p.stat().st_mtime_ns
+        except OSError:
+            return 0
+    for p in sorted(files, key=used)[:len(files) - ARRAY_FILES // 2]:
+        try:
+            p.unlink()
+        except OSError:
             pass
 
 
