@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..errors import UserError
-from .stability import SCAN_UP, Analysis
+
+if TYPE_CHECKING:
+    from .stability import Analysis
+
+# .stability (scipy.linalg: 0.25-0.7 s) is imported where a prediction is computed, so that a
+# run whose verdict is remembered (remembered_verdict) does not pay for it
 
 
 # The check before a run builds the one-step map only up to this size (its cost grows with the
@@ -15,6 +22,8 @@ def analyse(diagram, coupling, master: str, h: float, at: float | None = None, f
             analysis: Analysis | None = None) -> dict:
     """Prediction at the step `h` (and, with `full`, the largest stable step and the limiting
     connections) as a plain dict; UserError when a node has no linearisation."""
+    from .stability import SCAN_UP, Analysis
+
     a = analysis or Analysis(diagram, coupling, master, at, h)
     p = a.predict(h)
     out = {"master": master, "coupling": coupling.algorithm, "extrapolation": coupling.extrapolation,
@@ -58,6 +67,8 @@ def warn_if_unstable(diagram, coupling, master: str, h: float) -> str | None:
     """A one-line warning when the run's coupling is predicted unstable at its start; None
     when stable or when the diagram cannot be linearised (FMU nodes without a continuous form).
     A map larger than PRE_RUN_DIMENSION is not built before a run: a note says so."""
+    from .stability import Analysis
+
     try:
         a = Analysis(diagram, coupling, master, None, h)
         n = a.dimension(h)
