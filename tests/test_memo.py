@@ -70,3 +70,24 @@ def test_derived_sets_from_the_store_equal_the_computed(tmp_path, monkeypatch):
     monkeypatch.setattr(parameters, "_DERIVED", None)
     assert load_spec(path).parameter_sets == computed  # read back: bit for bit
     assert parameters._DERIVED._table and not parameters._DERIVED._added  # nothing computed again
+
+
+def test_a_run_to_another_stop_reads_the_same_verdict(capsys, tmp_path, monkeypatch):
+    """The prediction is the start's one-step map: the stop, output interval and engine are no
+    part of its key, so a run to another stop reads the verdict back (and warns alike)."""
+    from crawlerfeed.cli import main
+    from crawlerfeed.coupling import report
+
+    monkeypatch.setenv("CRAWLERFEED_MEMO", str(tmp_path))
+    monkeypatch.setattr(report, "_VERDICTS", None)
+    args = ["run", "--quiet", "--coupling", "plain", "--extrapolation", "1", "--step", "5e-4",
+            str(SCENARIOS / "single_drive_split_table.yaml")]
+    main(args + ["--stop", "0.02"])
+    first = capsys.readouterr().err
+    report._VERDICTS.flush()
+    monkeypatch.setattr(report, "_VERDICTS", None)
+    monkeypatch.setattr(report, "warn_if_unstable", lambda *a: "not computed again")
+    main(args + ["--stop", "0.03", "--output-interval", "1e-3"])
+    assert "predicted unstable" in first and capsys.readouterr().err == first
+    main(args + ["--stop", "0.02", "--step", "1e-3"])  # another step: another question
+    assert "not computed again" in capsys.readouterr().err

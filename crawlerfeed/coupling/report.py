@@ -89,10 +89,14 @@ _VERDICTS = None
 
 def remembered_verdict(diagram, coupling, master: str, h: float, compute):
     """warn_if_unstable's answer for this diagram's content (block types, parameters, inputs,
-    wiring, experiment, coupling, step) and the installed sources, from an earlier run
-    (crawlerfeed/memo.py), else compute(): the prediction costs 0.3-1 s of a run of 1-2 s.
-    Diagrams with FMU nodes or blocks from outside this package are not keyed (computed)."""
+    wiring, the experiment's start, coupling, master, step) and the installed sources, from an
+    earlier run (crawlerfeed/memo.py), else compute(): the prediction costs 0.3-1 s of a run
+    of 1-2 s. The stop, output interval and engine are no part of the key: the map is that of
+    the start, so `run --stop 10` finds the verdict `run --stop 2` left. Diagrams with FMU
+    nodes or blocks from outside this package are not keyed (computed)."""
     global _VERDICTS
+    import dataclasses
+
     from .. import memo
 
     nodes = diagram.nodes.values()
@@ -100,7 +104,9 @@ def remembered_verdict(diagram, coupling, master: str, h: float, compute):
         return compute()
     try:
         key = memo.digest([[(n.name, n.type, n.constant_inputs, n.params) for n in nodes], diagram.connections,
-                           diagram.order, diagram.experiment, coupling, master, h])
+                           diagram.order, dataclasses.replace(diagram.experiment, stop=diagram.experiment.start,
+                                                              output_interval=None, engine=None),
+                           coupling, master, h])
     except TypeError:  # a parameter value with no content key
         return compute()
     if _VERDICTS is None:
