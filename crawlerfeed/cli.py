@@ -13,7 +13,10 @@ from . import __version__, cli_engine, cli_options, plugins
 from .errors import UserError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command; with `command` one of the engine's own (run, check, ...),
+    of the engine's commands only: registering the plug-ins' commands imports their modules
+    (the paper's analyses, the FMU tools: 0.05-0.1 s of a command's start) for nothing."""
     parser = argparse.ArgumentParser(
         prog="crawlerfeed",
         description="Co-simulation of the crawler guide rail dual drive micro feed servo system.",
@@ -23,6 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     cli_engine.register(sub)
+    if command is not None and command in sub.choices:
+        return parser
     for name in plugins.names(plugins.COMMANDS):
         plugins.get(plugins.COMMANDS, name)(sub)
     return parser
@@ -31,7 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from .interrupts import as_interrupted, install
 
-    parser = build_parser()
+    words = sys.argv[1:] if argv is None else argv
+    parser = build_parser(next((w for w in words if not w.startswith("-")), None))
     args = parser.parse_args(argv)
     if argv is None:  # the console script: SIGTERM stops a run like Ctrl-C does
         install()
