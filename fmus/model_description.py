@@ -14,9 +14,16 @@ from __future__ import annotations
 import datetime as _dt
 import uuid
 from dataclasses import dataclass, field
-from xml.sax.saxutils import quoteattr
 
 from crawlerfeed import __version__
+
+
+def quoteattr(text: str) -> str:
+    """xml.sax.saxutils.quoteattr, imported on first use: that module imports urllib.request,
+    http and ssl (0.03-0.2 s), which every compiled run paid through this module."""
+    from xml.sax.saxutils import quoteattr as quote
+
+    return quote(text)
 
 
 @dataclass
