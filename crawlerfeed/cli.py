@@ -37,7 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     from .interrupts import as_interrupted, install
 
     words = sys.argv[1:] if argv is None else argv
-    parser = build_parser(next((w for w in words if not w.startswith("-")), None))
+    # the command first (`crawlerfeed -h run` shows the top-level help: every command)
+    parser = build_parser(words[0] if words and not words[0].startswith("-") else None)
     args = parser.parse_args(argv)
     if argv is None:  # the console script: SIGTERM stops a run like Ctrl-C does
         install()

@@ -36,3 +36,6 @@ def test_help_and_a_misspelled_command_name_the_plugin_commands(capsys):
     with pytest.raises(SystemExit):
         main(["sweep", "--help"])
     assert "--vary" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["-h", "run"])  # the top-level help, every command in it
+    assert "critical-speed" in capsys.readouterr().out
