@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..errors import UserError
-from .stability import SCAN_UP, Analysis
+
+if TYPE_CHECKING:
+    from .stability import Analysis
+
+# .stability (scipy.linalg: 0.25-0.7 s) is imported where a prediction is computed, so that a
+# run whose verdict is remembered (remembered_verdict) does not pay for it
 
 
 # The check before a run builds the one-step map only up to this size (its cost grows with the
@@ -15,6 +22,8 @@ def analyse(diagram, coupling, master: str, h: float, at: float | None = None, f
             analysis: Analysis | None = None) -> dict:
     """Prediction at the step `h` (and, with `full`, the largest stable step and the limiting
     connections) as a plain dict; UserError when a node has no linearisation."""
+    from .stability import SCAN_UP, Analysis
+
     a = analysis or Analysis(diagram, coupling, master, at, h)
     p = a.predict(h)
     out = {"master": master, "coupling": coupling.algorithm, "extrapolation": coupling.extrapolation,
@@ -58,6 +67,8 @@ def warn_if_unstable(diagram, coupling, master: str, h: float) -> str | None:
     """A one-line warning when the run's coupling is predicted unstable at its start; None
     when stable or when the diagram cannot be linearised (FMU nodes without a continuous form).
     A map larger than PRE_RUN_DIMENSION is not built before a run: a note says so."""
+    from .stability import Analysis
+
     try:
         a = Analysis(diagram, coupling, master, None, h)
         n = a.dimension(h)
@@ -78,10 +89,14 @@ _VERDICTS = None
 
 def remembered_verdict(diagram, coupling, master: str, h: float, compute):
     """warn_if_unstable's answer for this diagram's content (block types, parameters, inputs,
-    wiring, experiment, coupling, step) and the installed sources, from an earlier run
-    (crawlerfeed/memo.py), else compute(): the prediction costs 0.3-1 s of a run of 1-2 s.
-    Diagrams with FMU nodes or blocks from outside this package are not keyed (computed)."""
+    wiring, the experiment's start, coupling, master, step) and the installed sources, from an
+    earlier run (crawlerfeed/memo.py), else compute(): the prediction costs 0.3-1 s of a run
+    of 1-2 s. The stop, output interval and engine are no part of the key: the map is that of
+    the start, so `run --stop 10` finds the verdict `run --stop 2` left. Diagrams with FMU
+    nodes or blocks from outside this package are not keyed (computed)."""
     global _VERDICTS
+    import dataclasses
+
     from .. import memo
 
     nodes = diagram.nodes.values()
@@ -89,7 +104,9 @@ def remembered_verdict(diagram, coupling, master: str, h: float, compute):
         return compute()
     try:
         key = memo.digest([[(n.name, n.type, n.constant_inputs, n.params) for n in nodes], diagram.connections,
-                           diagram.order, diagram.experiment, coupling, master, h])
+                           diagram.order, dataclasses.replace(diagram.experiment, stop=diagram.experiment.start,
+                                                              output_interval=None, engine=None),
+                           coupling, master, h])
     except TypeError:  # a parameter value with no content key
         return compute()
     if _VERDICTS is None:
