@@ -293,15 +293,21 @@ def profiles(jobs=None, scheduler=None, out="docs/plans/identification-4-profile
             log(f"{k} = {th[k]:.4g}: J {r['J']:.4g}")
 
 
+SENSITIVITY_STOP = 24.0  # s, the bracket runs of plans 3 and 4
+
+
 def _outputs(theta: Mapping[str, float]) -> list[float]:
     """y = (V_cr single, V_cr dual [mm/s], settling single 2.6, dual 1.3 [s]) of one parameter set
-    (top-level: runs in a worker; V_cr by bisection, tol 0.02 mm/s)."""
+    (top-level: runs in a worker; V_cr by bisection, tol 0.02 mm/s, on runs of the plan's 24 s
+    bracket length: an elasticity is a difference of two brackets found the same way, so the
+    length check, the mechanism and the sliding start of `critical-speed` are left out)."""
     from .axis_params import overrides
     from .critical_speed import critical_speed, run_constant_feed
 
     y = []
     for path, lo, hi in ((SINGLE, 1.5e-3, 4e-3), (DUAL, 0.6e-3, 2.5e-3)):
-        y.append(critical_speed(path, lo, hi, 0.02e-3, overrides(path, theta), jobs=1).critical_speed * 1e3)
+        y.append(critical_speed(path, lo, hi, 0.02e-3, overrides(path, theta), jobs=1, stop=SENSITIVITY_STOP,
+                                auto_length=False, mechanism=False, sliding=False).critical_speed * 1e3)
     for path, V in ((SINGLE, 2.6e-3), (DUAL, 1.3e-3)):
         ts = run_constant_feed(path, overrides(path, theta), FEED_SPEED, V).get("settling_time")
         y.append(math.nan if ts is None else ts)
