@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,3 +108,31 @@ def test_reproduce_report_carries_the_stored_monte_carlo(tmp_path):
     assert "| conclusion | holds in |" in render_markdown(report)
     del report["monte_carlo"]
     assert "Robustness" not in render_markdown(report)
+
+
+def test_readme_carries_the_stored_monte_carlo_table():
+    # the front page's block is generated from the stored rows; it cannot drift from them
+    from crawlerfeed.paper.report import readme_table
+
+    root = Path(idf.ROOT)
+    block = readme_table((root / "README.md").read_text(encoding="utf-8"), unc.README_BEGIN, unc.README_END)
+    assert block == unc.mc_summary(str(root / unc.MC_CSV))
+    assert "samples" in block and "| dual below single |" in block
+
+
+def test_mc_summary_writes_between_the_markers(tmp_path):
+    from crawlerfeed.paper.report import update_readme
+
+    p = tmp_path / "mc.csv"
+    with open(p, "w", newline="") as f:
+        w = csv.DictWriter(f, unc.MC_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        w.writerow({"sample": 0, "vcr_single_mm_s": 2.45, "vcr_dual_mm_s": 1.15, "f_single_hz": 3.9,
+                    "f_dual_hz": 3.9, "R3": "True", "R4": "True", "R5": "False", "R6": "True", "note": ""})
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\n{unc.README_BEGIN}\nold\n{unc.README_END}\n\nafter\n")
+    update_readme(readme, unc.mc_summary(str(p)), unc.README_BEGIN, unc.README_END)
+    text = readme.read_text()
+    assert "\nold\n" not in text and text.endswith("\nafter\n")
+    assert "| all but R5 | 100.0 % |" in text and "| all of them | 0.0 % |" in text
+    assert "(2.5 ± 0.1 in 100.0 %)" in text
