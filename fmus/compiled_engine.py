@@ -252,6 +252,8 @@ class CompiledWhole(Strategy):
     numpy buffer, the kernel does the rest (rows, StopRun, interrupts between chunks,
     progress, meta). The C master tests every output after every step (CFE_NON_FINITE)."""
 
+    bulk = True   # the chunk's rows go to the kernel as the numpy buffer they were written in
+
     def __init__(self, diagram, exp, record, coupling, names, cnodes):
         super().__init__(diagram, exp, record, coupling)
         self.names, self.blocks = list(names), [diagram.nodes[n].block for n in names]
@@ -277,8 +279,7 @@ class CompiledWhole(Strategy):
         k = inst.lib.cfe_run(inst.ptr, k, kend, exp.record_every, exp.start, exp.step, *self.ports,
                              buf.ctypes.data, ctypes.byref(nrows), ctypes.byref(status))
         self.loop_s += wall() - w
-        for r in buf[:nrows.value].tolist():
-            rec(tuple(r))
+        rec(buf[:nrows.value])
         if status.value == NON_FINITE:
             return k + 1, True
         if status.value == FAILED:

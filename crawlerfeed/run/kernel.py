@@ -62,12 +62,18 @@ class StepFailed(Exception):
 
 
 class Rows:
-    """The rows a run records (time first), and the Result they make at any point."""
+    """The rows a run records (time first), and the Result they make at any point.
+
+    A Python strategy appends one tuple a row (``append``); a strategy with ``bulk = True``
+    hands over whole blocks of rows as a 2-D float array (``block``), kept as they are and
+    joined once when the Result is made (no Python object per value)."""
 
     def __init__(self, strategy):
         self.strategy = strategy
-        self.rows: list[tuple] = []
+        self.rows: list[tuple] = []      # rows since the last block
         self.append = self.rows.append
+        self.blocks: list[np.ndarray] = []
+        self._in_blocks = 0
         extra = strategy.columns()
         diagram = strategy.diagram
         self.names = list(strategy.record) + list(extra)
@@ -75,22 +81,47 @@ class Rows:
         self.wall0 = _time.perf_counter()
         self.extra: dict = {}  # why a block ended the run early and normally (StopRun)
 
+    def block(self, data: np.ndarray) -> None:
+        """Add the rows of `data` (n × (1 + columns), time first) after those so far."""
+        if len(data) == 0:
+            return
+        self._flush()
+        self.blocks.append(data)
+        self._in_blocks += len(data)
+
+    def _flush(self) -> None:
+        if self.rows:
+            self.blocks.append(np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.names) + 1))
+            self._in_blocks += len(self.rows)
+            self.rows.clear()
+
+    def __len__(self) -> int:
+        return self._in_blocks + len(self.rows)
+
     def last_step(self) -> int:
         """The base step of the last row recorded (how far a run that stopped early got)."""
         exp = self.strategy.exp
-        return int(round((self.rows[-1][0] - exp.start) / exp.step)) if self.rows else 0
+        return int(round((self.last_time() - exp.start) / exp.step)) if len(self) else 0
 
     def last_time(self) -> float:
-        return self.rows[-1][0] if self.rows else self.strategy.exp.start
+        if self.rows:
+            return self.rows[-1][0]
+        return float(self.blocks[-1][-1, 0]) if self.blocks else self.strategy.exp.start
 
     def result(self, k: int, status: str) -> Result:
         s, exp = self.strategy, self.strategy.exp
-        data = np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.names) + 1)
+        self._flush()
+        width = len(self.names) + 1
+        # one transposed copy: each column contiguous, the signals views of it
+        cols = np.empty((width, len(self)))
+        at = 0
+        for b in self.blocks:
+            cols[:, at:at + len(b)] = b.T
+            at += len(b)
         meta = {"steps": k, "stop": exp.start + k * exp.step, "step": exp.step, "master": exp.master,
                 "wall_s": _time.perf_counter() - self.wall0, "status": status, "diagram": str(s.diagram.path),
                 **s.meta(), **self.extra}
-        return Result(data[:, 0].copy(), {n: data[:, j + 1].copy() for j, n in enumerate(self.names)},
-                      self.units, meta)
+        return Result(cols[0], {n: cols[j + 1] for j, n in enumerate(self.names)}, self.units, meta)
 
 
 def run(strategy, progress: bool = False, chunk: int = 5000) -> Result:
@@ -119,7 +150,7 @@ def run(strategy, progress: bool = False, chunk: int = 5000) -> Result:
         interrupted = as_interrupted(exc)
     finally:
         strategy.terminate(quiet=not finished)
-    n, last = len(rows.rows), rows.last_time()
+    n, last = len(rows), rows.last_time()
     if interrupted is not None:
         raise SimulationInterrupted(f"interrupted by {interrupted.name} at t = {last:.6g} s; the {n} rows so far "
                                     "are kept", rows.result(rows.last_step(), "interrupted"), interrupted)
@@ -138,7 +169,7 @@ def _advance(strategy, rows: Rows, progress: bool, chunk: int) -> tuple[int, boo
         while k < steps and not bad:
             k_before = k
             try:
-                k, bad = strategy.advance(k, min(steps, k + chunk), rows.append)
+                k, bad = strategy.advance(k, min(steps, k + chunk), rows.block if strategy.bulk else rows.append)
             except StepFailed as failed:
                 if isinstance(failed.error, StopRun):  # a normal end asked for by a block
                     k, rows.extra["reason"] = strategy.step_of(failed.error.t), str(failed.error)
@@ -159,7 +190,7 @@ def _step_error(strategy, rows: Rows, failed: StepFailed) -> BaseException:
     who = getattr(exc, "node", None) or signals.failing_block(exc.__traceback__)
     where = f" in node {who!r}" if who else ""
     a, b = strategy.span_of(failed.k)
-    return SimulationError(f"step failed{where} between t = {a:.6g} s and t = {b:.6g} s; the {len(rows.rows)} rows "
+    return SimulationError(f"step failed{where} between t = {a:.6g} s and t = {b:.6g} s; the {len(rows)} rows "
                            f"to t = {rows.last_time():.6g} s are kept: {exc}", rows.result(rows.last_step(), "failed"))
 
 

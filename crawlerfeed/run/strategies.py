@@ -48,6 +48,7 @@ class Strategy:
     signals of the result, `coupling` the run's coupling options."""
 
     name = "?"
+    bulk = False   # True: advance's rec takes a block of rows (2-D array), not one tuple
 
     def __init__(self, diagram, exp, record: list[str], coupling):
         self.diagram, self.exp, self.record, self.coupling = diagram, exp, list(record), coupling
@@ -67,7 +68,7 @@ class Strategy:
 
     def advance(self, k: int, kend: int, rec) -> tuple[int, bool]:
         """Step from base step k towards kend, calling rec(row) with (time, *row()) at every
-        k % record_every == 0; return (k reached, True if the outputs went non-finite in
+        k % record_every == 0 (with ``bulk``: rec(rows), a 2-D array of such rows); return (k reached, True if the outputs went non-finite in
         the last step taken). A step that raises: StepFailed(k of that step, the error)."""
         raise NotImplementedError
 
