@@ -4,8 +4,8 @@
   first, so that fmpy.util.read_csv and pandas.read_csv take it, each signal with its unit),
   every value in 17 significant digits (it reads back bit for bit), formatted without a
   Python call per value (crawlerfeed.floatfmt);
-- ``.npz`` (numpy): arrays ``time`` and one per signal under its name, the names in order in
-  ``__signals__`` and the units as JSON in ``__units__``;
+- ``.npz`` (numpy's np.savez layout, read by np.load): arrays ``time`` and one per signal under
+  its name, the names in order in ``__signals__`` and the units as JSON in ``__units__``;
 - ``.mat`` (MATLAB/Simulink, scipy.io.savemat, column vectors): ``time``, one struct per node
   with a field per signal (``r.screw.v_table``), ``units`` shaped the same, and ``signals``,
   the names in order.
@@ -114,15 +114,20 @@ class Result:
         return np.column_stack([self.time] + [self.signals[k] for k in self.signals]).astype(np.float64)
 
     def to_csv(self, path: str | Path) -> Path:
-        from .floatfmt import write_table
-
+        """The table as CSV: by the compiled engine's writer where it is installed and a C
+        compiler is found (c/cf_csv.c), else by crawlerfeed.floatfmt; the same bytes."""
         from .tablefmt import result_header
 
         path = Path(path)
         header = result_header(self.signals, self.units)
+        columns = [self.time] + [self.signals[k] for k in self.signals]
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
             f.write((",".join(header) + "\n").encode("utf-8"))
-            write_table(f, self._columns())
+            compiled = _compiled_table_writer()
+            if compiled is None or not compiled(f, columns):
+                from .floatfmt import write_table
+
+                write_table(f, self._columns())
         return path
 
     @classmethod
@@ -156,7 +161,7 @@ class Result:
                   "__units__": np.array(json.dumps({k: self.units.get(k) for k in self.signals}))}
         arrays.update({k: np.asarray(v, np.float64) for k, v in self.signals.items()})
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
-            np.savez(f, **arrays)
+            _savez(f, arrays)
         return path
 
     @classmethod
@@ -207,6 +212,35 @@ class Result:
             return cls(np.atleast_1d(np.asarray(m["time"], np.float64)), signals, units)
         except (OSError, KeyError, ValueError, TypeError) as exc:
             raise UserError(f"{path}: not a crawlerfeed result table ({exc})") from None
+
+
+def _savez(f, arrays: dict[str, np.ndarray]) -> None:
+    """np.savez's file (an uncompressed zip of NAME.npy members, read by np.load), each
+    contiguous array's bytes handed to the zip member as they lie in memory: np.savez copies
+    every array into a buffer first (format.write_array on a file that is not a real one)."""
+    import zipfile
+
+    from numpy.lib import format as npy
+
+    with zipfile.ZipFile(f, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, a in arrays.items():
+            with zf.open(name + ".npy", "w", force_zip64=True) as member:
+                if a.dtype.hasobject or not a.flags.c_contiguous or a.ndim != 1:
+                    npy.write_array(member, a, allow_pickle=False)
+                else:
+                    npy.write_array_header_1_0(member, npy.header_data_from_array_1_0(a))
+                    member.write(a.data)
+
+
+def _compiled_table_writer():
+    """write_table(f, columns) -> bool of the compiled engine (a plug-in), or None."""
+    from . import plugins
+
+    try:
+        engine = plugins.get(plugins.ENGINES, "compiled")
+    except plugins.PluginError:
+        return None
+    return getattr(engine, "write_table", None)
 
 
 def _parse_rows(path: Path, body: str, ncols: int) -> np.ndarray:

@@ -33,12 +33,21 @@ def simulate(model, stop=None, step=None, master=None, output_interval=None, pro
         return simulate_parts(diagram, groups, record, exp, progress)
 
 
+def write_table(f, columns) -> bool:
+    """Result tables as CSV in C (compiled_csv; False without a compiler: the caller writes)."""
+    from .compiled_csv import write_table as write
+
+    return write(f, columns)
+
+
 class _Engine:
-    """The entry of crawlerfeed.engines: available() and simulate()."""
+    """The entry of crawlerfeed.engines: available() and simulate(), and the C writer of
+    result tables (write_table)."""
 
     name = "compiled"
     available = staticmethod(available)
     simulate = staticmethod(simulate)
+    write_table = staticmethod(write_table)
 
 
 ENGINE = _Engine()
