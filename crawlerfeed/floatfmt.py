@@ -118,11 +118,13 @@ def format_cells(x: np.ndarray, sep: int | None = None) -> np.ndarray:
         d, e = _digits(a)
     elif regular.any():
         d[regular], e[regular] = _digits(a[regular])
-    wide = bool((np.abs(e) >= 100).any())
+    special = np.flatnonzero(~regular & ~zero)
+    # three exponent digits also when a special value's repr needs 24 bytes (-1.79...e+308)
+    wide = bool((np.abs(e) >= 100).any()) or any(len(repr(float(x[i]))) > 23 for i in special)
     width = 23 + wide
     if not wide and sep == ord(",") and _LITTLE:
         out = _words(x, np.where(zero, 0, d), e)
-        for i in np.flatnonzero(~regular & ~zero):  # nan, inf and the extremes, padded by spaces
+        for i in special:  # nan, inf and the extremes, padded by spaces
             out[i, :width] = np.frombuffer(repr(float(x[i])).encode().rjust(width), dtype=np.uint8)
         return out
     out = np.empty((len(x), width + (sep is not None)), dtype=np.uint8)
@@ -139,7 +141,7 @@ def format_cells(x: np.ndarray, sep: int | None = None) -> np.ndarray:
     out[:, 21 + wide:23 + wide] = _PAIRS[ea % 100].view(np.uint8).reshape(-1, 2)
     if sep is not None:
         out[:, width] = sep
-    for i in np.flatnonzero(~regular & ~zero):  # nan, inf and the extremes, padded by spaces
+    for i in special:  # nan, inf and the extremes, padded by spaces
         out[i, :width] = np.frombuffer(repr(float(x[i])).encode().rjust(width), dtype=np.uint8)
     return out
 
