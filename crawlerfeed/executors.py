@@ -23,11 +23,28 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from .errors import UserError
 
 
+_controller = None
+_seen: frozenset = frozenset()
+
+
+def _thread_pools():
+    """threadpoolctl's controller of this process, built once (its scan of the loaded
+    libraries cost 2-5 ms a task) and again only when numpy or scipy.linalg, which bring their
+    own BLAS, were imported since."""
+    global _controller, _seen
+    import sys
+
+    from threadpoolctl import ThreadpoolController
+
+    key = frozenset(m for m in ("numpy", "scipy.linalg") if m in sys.modules)
+    if _controller is None or key != _seen:
+        _controller, _seen = ThreadpoolController(), key
+    return _controller
+
+
 def single_threaded(fn, args, kwargs):
     """fn(*args, **kwargs) with one BLAS/OpenMP thread (top-level: it travels to the workers)."""
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1):
+    with _thread_pools().limit(limits=1):
         return fn(*args, **kwargs)
 
 
@@ -57,6 +74,12 @@ class PoolExecutor(ProcessPoolExecutor):
     def __init__(self, jobs: int):
         super().__init__(max_workers=jobs)
         self.slots = jobs
+
+    @property
+    def forks(self) -> bool:
+        """Whether the workers are forked from this process (started at the first submit):
+        then what this process loaded before is theirs without loading it again."""
+        return self._mp_context.get_start_method() == "fork"
 
     def submit(self, fn, /, *args, **kwargs) -> Future:
         return super().submit(single_threaded, fn, args, kwargs)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
+import os
 import pickle
 import time as _time
 from functools import lru_cache
@@ -137,10 +138,28 @@ def _structure(spec: FmuSpec) -> str:
     return repr((nodes, spec.order, sorted(spec.conns), spec.master, spec.internal_step))
 
 
+_LIBRARIES: dict = {}
+
+
 def library(spec: FmuSpec, exact: bool = False) -> Path:
     """The shared library of a part, built once into the compile cache, keyed by the SHA-256
     of the sources, flags, compiler and the generated data of the part's structure (of all
-    its values when `exact`: for values that need another memory layout)."""
+    its values when `exact`: for values that need another memory layout).
+
+    Found once per process for a structure (hashing the sources and generating the model
+    headers cost ≈ 5-7 ms a run, most of a sweep point's set-up): asked again with the same
+    structure, the same compiler and cache settings, and the library still there, the path
+    found before is the answer."""
+    memo = (_structure(spec), repr([(n.packed, n.u0, n.y0) for n in spec.nodes]) if exact else None,
+            os.environ.get("CC"), os.environ.get("CRAWLERFEED_CC_CACHE"), os.environ.get("XDG_CACHE_HOME"))
+    found = _LIBRARIES.get(memo)
+    if found is not None and found.is_file():
+        return found
+    _LIBRARIES[memo] = path = _library(spec, exact)
+    return path
+
+
+def _library(spec: FmuSpec, exact: bool) -> Path:
     files: dict[str, Path | str] = {f: C_DIR / f for f in ENGINE_FILES}
     files.update(model_headers())   # hand-written and generated (<model>_params.h)
     for n in spec.nodes:

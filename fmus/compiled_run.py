@@ -5,13 +5,12 @@ Either way the run kernel (crawlerfeed.run) owns the loop's contract."""
 
 from __future__ import annotations
 
-from threadpoolctl import threadpool_limits
-
+from crawlerfeed.blas import one_thread
 from crawlerfeed.diagram import prepare
 from crawlerfeed.diagram.coupling import coupling_of
 from crawlerfeed.run import run
 
-from .compiled_engine import CHUNK, CompiledWhole, available
+from .compiled_engine import CHUNK, CompiledWhole, available, native_node
 from .compiled_parts import simulate_parts, split
 
 
@@ -22,8 +21,10 @@ def simulate(model, stop=None, step=None, master=None, output_interval=None, pro
     With one BLAS thread: the blocks' setup (eigenproblems, step tables) is on small matrices,
     where OpenBLAS's worker threads cost more than they give, and after a call they spin
     waiting for the next one, taking the second core from the C loop (10 s of the dual drive
-    on a loaded 2-core machine: 0.38 s with the default threads, 0.07 s with one)."""
-    with threadpool_limits(limits=1, user_api="blas"):
+    on a loaded 2-core machine: 0.38 s with the default threads, 0.07 s with one). The limit
+    is crawlerfeed.blas's, whose controller is built once per process (threadpoolctl's scan of
+    the loaded libraries cost ≈ 2-5 ms a run: a sweep point's budget)."""
+    with one_thread():
         diagram, record, exp = prepare(model, record, stop=stop, step=step, master=master,
                                        output_interval=output_interval)
         groups = split(diagram, exp.step)
@@ -40,14 +41,21 @@ def write_table(f, columns) -> bool:
     return write(f, columns)
 
 
+def native(node, step: float) -> bool:
+    """Whether a run at `step` steps the diagram node in C (its block then is only read:
+    parameters packed, ports located), so that runs may share the block."""
+    return native_node(node, step) is not None
+
+
 class _Engine:
-    """The entry of crawlerfeed.engines: available() and simulate(), and the C writer of
-    result tables (write_table)."""
+    """The entry of crawlerfeed.engines: available() and simulate(), whether a node is run
+    in C (native), and the C writer of result tables (write_table)."""
 
     name = "compiled"
     available = staticmethod(available)
     simulate = staticmethod(simulate)
     write_table = staticmethod(write_table)
+    native = staticmethod(native)
 
 
 ENGINE = _Engine()
