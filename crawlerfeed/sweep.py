@@ -10,6 +10,10 @@ chosen metrics of each (crawlerfeed.sweep_metrics) in one results table
   The table's `study` column is a fingerprint of what the rows depend on besides the point
   (diagram file, --set, experiment options, varied parameter names, metrics); resuming a
   table of another study is refused.
+- **Batched**: on a pool or a cluster, an executor task runs several points in turn
+  (``batch_size``: about 4 tasks per slot, at most 16 points), so that scheduling a task
+  (5-13 ms on Dask) does not cost as much as a compiled point (10-15 ms); an interrupted
+  worker loses the points of its unfinished task, which the next run computes.
 - A run that fails (non-finite, a block's error) or a point the diagram rejects is a row
   with status 'failed' or 'invalid' and the message; its metrics are empty. A metric that
   cannot be computed on a run (no sample in its window, a plug-in's refusal such as a run too
@@ -22,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -47,25 +52,59 @@ class PointTask:
     experiment: tuple  # ((key, SI value), ...)
     record: tuple
     metrics: tuple
+    sets: tuple = ()    # the study's --set, ((node.param, value as the loader reads it), ...)
+    varied: tuple = ()  # the point's varied parameters, ((node.param, SI value), ...)
+    run: str = ""       # the study run: the base spec is read once per worker and run
 
 
 def run_point(task: PointTask) -> dict:
-    """Load, simulate and measure one point (top-level: runs in any worker process)."""
+    """Load, simulate and measure one point (top-level: runs in any worker process). The
+    point's spec is the study's base spec with the varied parameters written in
+    (crawlerfeed.sweep_points) where that is what loading the file would give, else loaded
+    from the file; with the compiled engine, the nodes the point does not touch keep the
+    blocks built once (sweep_points.point_diagram)."""
     from .compiled import SimulationError, default_engine, simulate
-    from .diagram import load_diagram
+    from .diagram import load_spec, plan
 
     try:
-        diagram = load_diagram(task.path, dict(task.overrides), dict(task.experiment))
+        spec = None
+        if task.run and task.varied:
+            from .sweep_points import point_diagram, point_spec
+
+            spec = point_spec(task.run, task.path, task.sets, task.experiment, task.varied)
+        engine = default_engine()
+        if spec is None:
+            diagram = plan(load_spec(task.path, dict(task.overrides), dict(task.experiment)))
+        else:
+            diagram = point_diagram(task.run, task.path, task.sets, task.experiment, spec, task.varied, engine)
     except UserError as exc:
         return {"status": "invalid", "message": str(exc), "values": {}, "units": {}}
     try:  # recording only what the metrics need keeps the runs light
-        result = simulate(diagram, record=list(task.record), engine=default_engine())
+        result = simulate(diagram, record=list(task.record), engine=engine)
     except SimulationError as exc:
         return {"status": "failed", "message": str(exc), "values": {}, "units": {}}
     values, units, problems = metrics_mod.evaluate(list(task.metrics), result, diagram)
     # a metric that could not be computed fails the point: never a row 'ok' with a hole
     return {"status": "failed" if problems else "ok", "message": "; ".join(problems),
             "values": values, "units": units}
+
+
+def run_points(tasks: tuple) -> list[dict]:
+    """run_point of each task in turn: one executor task for several points (top-level)."""
+    return [run_point(t) for t in tasks]
+
+
+MAX_BATCH = 16        # points in one executor task at most (what Ctrl-C on a worker can lose)
+TASKS_PER_SLOT = 4    # executor tasks per slot at least, so that the slots finish together
+
+
+def batch_size(points: int, slots: int) -> int:
+    """Points per executor task: one in a single slot; else enough that each slot gets about
+    TASKS_PER_SLOT tasks (a Dask task costs 5-13 ms to schedule, a compiled point 10-15 ms),
+    at most MAX_BATCH."""
+    if slots <= 1:
+        return 1
+    return max(1, min(MAX_BATCH, -(-points // (TASKS_PER_SLOT * slots))))
 
 
 @dataclass
@@ -81,11 +120,12 @@ class Study:
     def keys(self) -> list[str]:
         return [design.point_key({k: si for k, (_, si) in p.items()}) for p in self.points]
 
-    def task(self, i: int) -> PointTask:
+    def task(self, i: int, run: str = "") -> PointTask:
         over = dict(self.sets)
         over.update({k: raw for k, (raw, _) in self.points[i].items()})
         return PointTask(self.path, tuple(over.items()), tuple(self.experiment.items()),
-                         tuple(metrics_mod.signals_needed(self.metrics)), tuple(self.metrics))
+                         tuple(metrics_mod.signals_needed(self.metrics)), tuple(self.metrics),
+                         tuple(self.sets.items()), tuple((k, si) for k, (_, si) in self.points[i].items()), run)
 
 
 def plan_study(path: str | Path, vary: list[str], metrics: list[str] | None = None,
@@ -148,20 +188,31 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     def save():
         table_mod.write(_table(study, keys, rows, units), out)
 
-    def collect(f, i):
-        res = f.result()
-        units.update(res["units"])
-        rows[keys[i]] = _row(study, i, keys[i], res)
+    def collect(f, batch):
+        for i, res in zip(batch, f.result()):
+            units.update(res["units"])
+            rows[keys[i]] = _row(study, i, keys[i], res)
         if bar is not None:
-            bar.update(1)
+            bar.update(len(batch))
 
     pending: dict = {}
+    run = f"{study.fingerprint}-{os.getpid()}-{time.time_ns()}"   # this run of the study
+    slots = getattr(executor, "slots", 1)   # a cluster's: asked again every second (it may grow)
+    size = batch_size(len(todo), slots)
+    asked = time.perf_counter()
+    batches = iter([todo[j:j + size] for j in range(0, len(todo), size)])
+    if todo and getattr(executor, "forks", False):
+        from .compiled import default_engine
+        from .sweep_points import prime
+
+        prime(study.task(todo[0], run), default_engine())
     try:
-        queue = iter(todo)
         while True:
-            window = max(2, 4 * getattr(executor, "slots", 1))  # a cluster may grow
-            for i in queue:
-                pending[executor.submit(run_point, study.task(i))] = i
+            if time.perf_counter() - asked > 1.0:
+                slots, asked = getattr(executor, "slots", 1), time.perf_counter()
+            window = max(2, 4 * slots)
+            for batch in batches:
+                pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch))] = batch
                 if len(pending) >= window:
                     break
             if not pending:
@@ -173,9 +224,9 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
                 save()
                 last = time.perf_counter()
     finally:
-        for f, i in pending.items():  # after an error or Ctrl-C: keep what did finish
+        for f, batch in pending.items():  # after an error or Ctrl-C: keep what did finish
             if f.done() and not f.cancelled() and f.exception() is None:
-                collect(f, i)
+                collect(f, batch)
         if bar is not None:
             bar.close()
         save()

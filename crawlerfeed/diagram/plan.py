@@ -60,16 +60,19 @@ class Diagram:
         return None
 
 
-def plan(spec: Spec) -> Diagram:
-    """Build the blocks of `spec`; DiagramError naming every node that cannot be built."""
+def plan(spec: Spec, built: dict[str, Block] | None = None) -> Diagram:
+    """Build the blocks of `spec`; DiagramError naming every node that cannot be built.
+    `built`: blocks to take as they are for some nodes (the caller's copies of blocks built
+    from components equal to these, never stepped: crawlerfeed.sweep_points)."""
     order, found = execution_order(spec.components, spec.connections)
     if found:
         raise DiagramError(found)
     problems = Problems()
     nodes: dict[str, Node] = {}
+    built = built or {}
     with one_thread():  # blocks factorise small matrices as they are built (modes, expm)
         for name, comp in spec.components.items():
-            block = _build(comp, problems)
+            block = built[name] if name in built else _build(comp, problems)
             if block is not None:
                 nodes[name] = Node(name, block, comp.type, comp.type_where, comp.source, dict(comp.constant_inputs),
                                    {} if comp.source else {k: b.value for k, b in comp.parameters.items()})
