@@ -1,33 +1,43 @@
-"""A 200-point sweep of the single drive over (feed speed, Stribeck velocity): wall time run
-serially (the sum of the single runs), on a process pool of 2 workers and on a local Dask
-cluster of 2 single-threaded worker processes, and the parallel efficiency
-T_serial / (2 · T_parallel).
+"""A sweep of the single drive over (feed speed, Stribeck velocity), 40 points of 2 s by
+default: wall time run serially (the sum of the single runs), on a process pool of 2
+workers and on a local Dask cluster of 2 single-threaded worker processes, and the parallel
+efficiency T_serial / (2 · T_parallel) (targets: 0.9 on the pool, 0.85 on Dask).
 
 Short runs (2 s of simulated time each, not the paper's 6 s) so that the benchmark takes
-minutes; the creep metrics of screw.v_table are the sweep's metric. Every side writes its own
-table afresh; the three tables must be equal byte for byte. The sides interleave
-(benchmarks/_paired.py) when --rounds > 1. The Dask cluster is started once, outside the
-timing (its start-up is printed).
+a minute; the peak and ripple of screw.v_table are the sweep's metrics (the creep metrics
+need 5 s). Every side writes its own table afresh; the three tables must be equal byte for
+byte. The sides interleave (benchmarks/_paired.py) when --rounds > 1. The Dask cluster is
+started once, outside the timing (its start-up is printed).
+
+Set-up per point (target: 5 ms with the compiled engine): the points run once more in this
+process, and the time inside the run kernel's stepping (crawlerfeed.run.kernel._advance:
+the C loop and the rows it records) is subtracted from each point's wall time; what is left
+is loading, planning, packing, the engine's instance and the metrics.
 
 On a machine shared with other work the cores the workers get vary with the load, and so
 does the efficiency; what the executors themselves cost does not, so it is measured too:
 the wall time per task of 400 trivial tasks on each (the floor of a point's overhead).
 
-    python benchmarks/bench_sweep.py [--points 200] [--stop 2] [--rounds 1]
+    python benchmarks/bench_sweep.py [--points 40] [--stop 2] [--rounds 1]
+
+The load average is printed before and after: on a shared machine the efficiency is only
+measured honestly when the second core is free.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
 
 from _paired import paired  # benchmarks/ is on the path of a script run from it
 
-from crawlerfeed.executors import make_executor
-from crawlerfeed.sweep import plan_study, run_study
+from crawlerfeed.executors import make_executor, single_threaded
+from crawlerfeed.run import kernel
+from crawlerfeed.sweep import plan_study, run_point, run_study
 
 DIAGRAM = Path(__file__).parents[1] / "scenarios" / "single_drive.yaml"
 WORKERS = 2
@@ -54,16 +64,45 @@ def overhead_per_task(executor, n: int = 400) -> float:
     return (time.perf_counter() - t) / n
 
 
+def setup_per_point(study) -> tuple[float, float]:
+    """(wall s, stepping s) per point, the points run in this process (after one warm-up)."""
+    stepping = [0.0]
+    real = kernel._advance
+
+    def timed_advance(*a, **kw):
+        t = time.perf_counter()
+        try:
+            return real(*a, **kw)
+        finally:
+            stepping[0] += time.perf_counter() - t
+
+    run = "bench-setup"
+    single_threaded(run_point, (study.task(0, run),), {})
+    kernel._advance = timed_advance
+    try:
+        t = time.perf_counter()
+        for i in range(len(study.points)):
+            single_threaded(run_point, (study.task(i, run),), {})
+        wall = time.perf_counter() - t
+    finally:
+        kernel._advance = real
+    n = len(study.points)
+    return wall / n, stepping[0] / n
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=200)
+    ap.add_argument("--points", type=int, default=40)
     ap.add_argument("--stop", type=float, default=2.0, help="simulated seconds per run (default 2)")
     ap.add_argument("--rounds", type=int, default=1)
     args = ap.parse_args()
     from distributed import LocalCluster
 
-    study = plan_study(DIAGRAM, axes(args.points), ["creep:screw.v_table"], experiment={"stop": args.stop})
+    study = plan_study(DIAGRAM, axes(args.points), ["max:screw.v_table", "ripple:screw.v_table"],
+                       experiment={"stop": args.stop})
     n = len(study.points)
+    load0 = os.getloadavg()
+    point_s, step_s = setup_per_point(study)
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=WORKERS, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None)
@@ -87,11 +126,17 @@ def main() -> None:
 
         res = paired({"serial": side("serial", 1), "pool": side("pool", WORKERS),
                       "dask": side("dask", scheduler=cluster.scheduler_address)}, rounds=args.rounds, warmup=0)
+        load1 = os.getloadavg()
         tables = {k: (tmp / f"{k}.csv").read_bytes() for k in ("serial", "pool", "dask")}
     same = tables["serial"] == tables["pool"] == tables["dask"]
     ser = res.median("serial")
+    from crawlerfeed.compiled import default_engine
+
     print(f"{DIAGRAM.name}: {n} points over (command.speed, friction.vs), {args.stop:g} s each, "
-          f"creep metrics; {res.rounds} round(s); tables identical: {same}")
+          f"{default_engine()} engine; {res.rounds} round(s); tables identical: {same}; load average "
+          f"{load0[0]:.2f} before, {load1[0]:.2f} after (1/5/15 min after: {', '.join(f'{x:.2f}' for x in load1)})")
+    print(f"  per point in this process: {point_s * 1e3:.1f} ms, of which stepping {step_s * 1e3:.1f} ms and "
+          f"set-up {(point_s - step_s) * 1e3:.1f} ms")
     print(f"  serial (sum of the single runs) {ser:7.1f} s  = {ser / n * 1e3:.0f} ms per point")
     for k, label in (("pool", f"process pool, {WORKERS} workers"), ("dask", f"Dask LocalCluster, {WORKERS} workers")):
         t = res.median(k)
