@@ -9,10 +9,12 @@ Communication step h, inputs held constant over a step (zero-order hold).
   direct feedthrough refresh those outputs in order with the inputs at t+h.
 
 The step loop is generated as Python source from the wiring (one line per connection and
-per block call, lists and bound methods as local variables), because a generic loop over
-connection objects costs several times more than the arithmetic of small blocks. After every
-step it tests all outputs for NaN/Inf (one sum) and returns at the first bad step; a step
-that raises leaves it as StepFailed with its step number (a try costs nothing in the loop).
+per block call, lists and bound methods as local variables: arguments with defaults), because
+a generic loop over connection objects costs several times more than the arithmetic of small
+blocks. After every step it tests all outputs for NaN/Inf (one sum: s - s is 0 for a finite
+s only; a block's list of outputs summed by the builtin sum) and returns at the first bad
+step; a step that raises leaves it as StepFailed with its step number (a try costs nothing
+in the loop).
 """
 
 from __future__ import annotations
@@ -82,9 +84,17 @@ def generate(plan: Plain, master: str, record: list[str]) -> str:
             if plan.feedthrough[i]:
                 body += gather(i)
                 body.append(f"            out{i}(th)")
-    outs = [f"y{i}[{j}]" for i, b in enumerate(plan.blocks) for j in range(len(b.outputs))]
+    outs = []
+    for i, b in enumerate(plan.blocks):
+        if type(b.y) is list and len(b.y) == len(b.outputs) and b.outputs:
+            outs.append(f"sum(y{i})")      # the same test, one C call for the block's outputs
+        else:
+            outs += [f"y{i}[{j}]" for j in range(len(b.outputs))]
     row = ", ".join(["t0 + k * h"] + [signals.expression(plan.names, plan.blocks, s) for s in record])
-    lines = ["def run(k, kend, every, t0, h, rec):",
+    # the blocks' lists and methods as arguments with defaults: locals of run (LOAD_FAST),
+    # not globals of its namespace (a dictionary look-up each), 7-10 % of a step
+    bound = ", ".join([f"{v}{i}={v}{i}" for i in range(n) for v in ("u", "y", "step", "out")] + ["sum=sum"])
+    lines = [f"def run(k, kend, every, t0, h, rec, {bound}):",
              "    try:",
              "        while k < kend:",
              "            t = t0 + k * h"]
