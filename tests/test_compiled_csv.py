@@ -60,7 +60,8 @@ def test_chunks_with_three_digit_exponents_and_extremes_match_floatfmt():
 
 def test_small_tables():
     assert _compiled(np.empty((0, 3))) == b""
-    assert _compiled(np.array([[0.0, -0.0, np.nan, -np.inf]])) == b"+0.0000000000000000e+00,-0.0000000000000000e+00,nan,-inf\n"
+    cells = b"+0.0000000000000000e+00,-0.0000000000000000e+00,nan,-inf\n"
+    assert _compiled(np.array([[0.0, -0.0, np.nan, -np.inf]])) == cells
     buf = io.BytesIO()
     compiled_csv.write_table(buf, [])
     assert buf.getvalue() == b""

@@ -165,11 +165,12 @@ def _advance(strategy, rows: Rows, progress: bool, chunk: int) -> tuple[int, boo
     steps = strategy.exp.steps
     bar = progress_bar(steps, progress)
     k, bad = 0, False
+    rec = rows.block if getattr(strategy, "bulk", False) else rows.append
     try:
         while k < steps and not bad:
             k_before = k
             try:
-                k, bad = strategy.advance(k, min(steps, k + chunk), rows.block if strategy.bulk else rows.append)
+                k, bad = strategy.advance(k, min(steps, k + chunk), rec)
             except StepFailed as failed:
                 if isinstance(failed.error, StopRun):  # a normal end asked for by a block
                     k, rows.extra["reason"] = strategy.step_of(failed.error.t), str(failed.error)

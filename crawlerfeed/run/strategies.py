@@ -68,8 +68,9 @@ class Strategy:
 
     def advance(self, k: int, kend: int, rec) -> tuple[int, bool]:
         """Step from base step k towards kend, calling rec(row) with (time, *row()) at every
-        k % record_every == 0 (with ``bulk``: rec(rows), a 2-D array of such rows); return (k reached, True if the outputs went non-finite in
-        the last step taken). A step that raises: StepFailed(k of that step, the error)."""
+        k % record_every == 0 (with ``bulk``: rec(rows), a 2-D array of such rows); return
+        (k reached, True if the outputs went non-finite in the last step taken). A step that
+        raises: StepFailed(k of that step, the error)."""
         raise NotImplementedError
 
     def first_non_finite(self) -> str | None:
