@@ -251,7 +251,10 @@ def test_screw_fmu_rediscretised_at_another_step_is_near_the_exact_map(tmp_path,
     g = np.load(Path(__file__).parent / "data" / "golden" / "screw_expm_truth.npz")
     d = load_diagram(SCEN / "dual_drive_id1.yaml", DENSE)
     A, B, _ = d.nodes["screw"].block.state_space()
-    assert np.array_equal(A, g["A"]) and np.array_equal(B, g["B"]), "regenerate the golden map"
+    # A depends on the BLAS kernels in its last bits (1.3e-16 of max|A|, tests/test_screw_beam.py):
+    # far below what moves the exact map by the 1e-9 this test allows
+    assert np.allclose(A, g["A"], rtol=0.0, atol=1e-14 * np.abs(g["A"]).max()) and np.array_equal(B, g["B"]), \
+        "regenerate the golden map"
     h, n_steps, scales = float(g["h"]), 200, (0.5, 20.0, 5.0)   # N*m, N, N
     path = export_block(d.nodes["screw"].block, tmp_path / "screw.fmu", 2, 1e-4)
     n = A.shape[0]
