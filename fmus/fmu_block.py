@@ -95,6 +95,7 @@ class FMUBlock(Block):
         d = self.desc = describe_fmu(self.path)
         self.md, self.major = d.md, d.major
         self.interface, self.me_options, self.clock_ticks = node_options(options, d, who)
+        self.span: float | None = None  # the run's stop - start (s), told by run_span
         self._given = parameter_values(params or {}, d, who)  # the values the node sets, in the FMU's units
         self._member = d.binary(self.interface)
         if str(d.md.generationTool or "").startswith("PythonFMU"):
@@ -160,6 +161,11 @@ class FMUBlock(Block):
         return exc.at(self._who, t)
 
     # -- life cycle ----------------------------------------------------------------------------
+    def run_span(self, start: float, stop: float) -> None:
+        """The run about to start goes from `start` to `stop` (s): model exchange bounds CVode's
+        step by a fiftieth of it (fmu_me), as fmpy does."""
+        self.span = stop - start if stop > start else None
+
     def initialize(self, t0: float) -> None:
         if self._state != "instantiated":  # a new run: a fresh instance
             self._close_instance()

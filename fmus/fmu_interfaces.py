@@ -79,7 +79,7 @@ class ModelExchangeRun(_Interface):
     def start(self, t0: float) -> float | None:
         b = self.b
         nx, nz = b._inst.counts() if b.major == 3 else (b.md.numberOfContinuousStates, b.md.numberOfEventIndicators)
-        self.me = ModelExchange(b._inst, nx, nz, b.me_options, b._who, not b.can_state)
+        self.me = ModelExchange(b._inst, nx, nz, b.me_options, b._who, not b.can_state, b.span)
         self._held = None
         return self.me.start(t0)
 

@@ -16,7 +16,8 @@ at that time: ``advance`` returns it, and the block ends the run there.
 
 Methods (``me_method``): ``cvode`` (the default), SUNDIALS CVode's BDF (fmu_cvode: stiff,
 error control |e_i| <= tol (|x_i| + nominal_i)), its zero-crossing search locating state
-events, restarted after every event and whenever the held inputs change; ``rk4``, classical
+events, restarted after every event and whenever the held inputs change, no internal step
+longer than ``me_max_step`` (default: a fiftieth of the run, fmpy's bound); ``rk4``, classical
 fourth order with ``me_substeps`` equal steps per communication step, whose local error is
 estimated by step doubling on the first sub-step of every communication step (Richardson:
 (x_h - x_h/2·2) / 15) and warned about once when it exceeds the tolerance; ``dopri5``,
@@ -47,11 +48,12 @@ class IntegrationWarning(UserWarning):
 @dataclass(frozen=True)
 class MEOptions:
     """Integration options of a model-exchange node (the node keys me_method, me_substeps,
-    me_tolerance)."""
+    me_tolerance, me_max_step)."""
 
     method: str = "cvode"
     substeps: int = 10
     tolerance: float = DEFAULT_TOLERANCE
+    max_step: float | None = None  # CVode's longest internal step (s); None: a fiftieth of the run
 
 
 # Dormand–Prince 5(4) tableau
@@ -67,8 +69,11 @@ _E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 4
 class ModelExchange:
     """The continuous-time part of an FMU instance (``inst``: an fmu_api.Fmi2/Fmi3)."""
 
-    def __init__(self, inst, nx: int, nz: int, options: MEOptions, who: str, noset: bool = True):
+    def __init__(self, inst, nx: int, nz: int, options: MEOptions, who: str, noset: bool = True,
+                 span: float | None = None):
         self.inst, self.nx, self.nz, self.opt, self.who = inst, nx, nz, options, who
+        # CVode's step bound: me_max_step, else a fiftieth of the run's span (s) when known
+        self.max_step = options.max_step or (span / 50.0 if span else float("inf"))
         self.noset = noset  # noSetFMUStatePriorToCurrentPoint: no rollback to before this point
         self._xa = (inst.TYPES["Float64" if inst.major == 3 else "Real"] * max(nx, 1))()
         self._dxa = type(self._xa)()
@@ -205,7 +210,8 @@ class ModelExchange:
         eps = 1e-12 * (1.0 + abs(t_end))
         while t < t_end - eps:
             if self._cvode is None:
-                self._cvode = CVodeStepper(self.inst, self.nx, self.nz, t, self.opt.tolerance, self.who)
+                self._cvode = CVodeStepper(self.inst, self.nx, self.nz, t, self.opt.tolerance, self.who,
+                                           self.max_step)
             elif self._restart:
                 self._put(t, self.x)
                 self._cvode.restart(t)

@@ -11,7 +11,8 @@ Node options (keys of an ``fmu:`` node, passed as ``options``):
 - ``me_method`` (``cvode``, the default | ``rk4`` | ``dopri5``), ``me_substeps`` (rk4 steps
   per communication step, 1…10000, default 10), ``me_tolerance`` (relative tolerance,
   0 < tol < 1: CVode's and dopri5's error control, rk4's warning threshold; default the FMU's
-  DefaultExperiment tolerance, at most fmu_me.DEFAULT_TOLERANCE): model exchange only.
+  DefaultExperiment tolerance, at most fmu_me.DEFAULT_TOLERANCE), ``me_max_step`` (CVode's
+  longest internal step, a time > 0; default a fiftieth of the run): model exchange only.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from .fmu_errors import FMUParameterError, FMUVersionError
 from .fmu_me import DEFAULT_TOLERANCE, METHODS, MEOptions
 from .fmu_ports import FLOATS, INT_RANGES, unit_of
 
-OPTION_KEYS = ("interface", "me_method", "me_substeps", "me_tolerance", "clock_ticks")
+OPTION_KEYS = ("interface", "me_method", "me_substeps", "me_tolerance", "me_max_step", "clock_ticks")
 INTERFACE_NAMES = ("co_simulation", "model_exchange", "scheduled_execution")
 
 
@@ -115,7 +116,26 @@ def _me_options(options: Mapping[str, Any], default_tol: float, who: str) -> MEO
     if "me_substeps" in options and method != "rk4":
         raise FMUParameterError(f"{who}: me_substeps applies to me_method rk4 ({method} chooses its steps)",
                                 "me_substeps")
-    return MEOptions(method, n, float(tol))
+    return MEOptions(method, n, float(tol), _max_step(options, method, who))
+
+
+def _max_step(options: Mapping[str, Any], method: str, who: str) -> float | None:
+    """me_max_step in s (a number, or a time with its unit), None for the default bound."""
+    if "me_max_step" not in options:
+        return None
+    from crawlerfeed.units import UnitProblem, to_si
+
+    value = options["me_max_step"]
+    if method != "cvode":
+        raise FMUParameterError(f"{who}: me_max_step applies to me_method cvode", "me_max_step")
+    try:
+        seconds = None if isinstance(value, bool) else to_si(value, "s")
+    except UnitProblem as exc:
+        raise FMUParameterError(f"{who}: me_max_step: {exc}", "me_max_step") from None
+    if seconds is None or not (seconds > 0 and math.isfinite(seconds)):
+        raise FMUParameterError(f"{who}: me_max_step must be a positive time (e.g. 0.1 s), got {value!r}",
+                                "me_max_step")
+    return float(seconds)
 
 
 def parameter_values(params: Mapping[str, Any], desc, who: str) -> dict[str, Any]:

@@ -256,8 +256,11 @@ class IsolatedBlock(Block):
     def feedthrough(self) -> dict[str, tuple[str, ...]]:
         return dict(self._feed)
 
+    def run_span(self, start: float, stop: float) -> None:
+        self._span = max(stop - start, 0.0)  # goes with the initialisation, to the block's run_span
+
     def initialize(self, t0: float) -> None:
-        self._call(INIT, t0, 0.0, "initialisation", t0)
+        self._call(INIT, t0, getattr(self, "_span", 0.0), "initialisation", t0)
 
     def compute_outputs(self, t: float) -> None:
         self._call(OUTPUTS, t, 0.0, "computing the outputs", t)

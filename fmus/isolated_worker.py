@@ -95,6 +95,9 @@ def _serve(conn, chan: Channel, factory: Callable[..., Block], args: Sequence, k
                 u[:] = cu[:nu]
                 if op == STEP:
                     block.do_step(th[0], th[1])
+                elif op == INIT and th[1] > 0.0 and hasattr(block, "run_span"):
+                    block.run_span(th[0], th[0] + th[1])  # (t0, the run's span)
+                    block.initialize(th[0])
                 else:
                     ops[op](th[0])
             elif op == GET_STATE:

@@ -119,3 +119,35 @@ def test_rk4_within_its_tolerance_does_not_warn():
         warnings.simplefilter("error", IntegrationWarning)
         for i in range(20):
             me.advance(i * 0.05, (i + 1) * 0.05, 0.05)
+
+
+class Slow(StiffInstance):
+    """x' = -(x - cos t): smooth, so that CVode at 1e-10 takes steps longer than 0.02 s."""
+
+    def get_derivatives(self, dx, n):
+        self.f_calls += 1
+        self.times.append(self.t)
+        dx[0] = -(self.x - math.cos(self.t))
+
+    times: list
+
+
+def _longest_gap(options, span=None, h=0.5, n=4):
+    """The longest stretch of time CVode passed over without evaluating f (an upper bound of
+    none of its steps, a lower bound of its longest)."""
+    inst = Slow()
+    inst.times = []
+    me = ModelExchange(inst, 1, 0, options, "slow", span=span)
+    me.start(0.0)
+    for i in range(n):
+        me.advance(i * h, (i + 1) * h, h)
+    ts = sorted(set(inst.times))
+    return max(b - a for a, b in zip(ts, ts[1:]))
+
+
+def test_cvode_steps_are_bounded_by_a_fiftieth_of_the_run_or_me_max_step():
+    # unbounded, CVode at 1e-10 on this slow ODE steps over more than 0.02 s at a time
+    assert _longest_gap(MEOptions()) > 0.02
+    # the run's span (0.5 s) bounds every step by 0.01 s (fmpy's bound); me_max_step overrides it
+    assert _longest_gap(MEOptions(), span=0.5) <= 0.01 * (1 + 1e-12)
+    assert _longest_gap(MEOptions(max_step=0.002), span=0.5) <= 0.002 * (1 + 1e-12)

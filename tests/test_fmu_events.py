@@ -289,6 +289,9 @@ def test_the_strict_fmi2_fmus_refuse_illegal_calls(all_fmus):
     ("interface: model_exchange, me_substeps: 0", r"me_substeps must be a whole number from 1 to 10000, got 0", 43),
     ("interface: model_exchange, me_substeps: 5", r"me_substeps applies to me_method rk4 \(cvode chooses", 43),
     ("interface: model_exchange, me_method: euler", r"me_method 'euler': expected one of cvode, rk4, dopri5", 43),
+    ("interface: model_exchange, me_max_step: 0", r"me_max_step must be a positive time \(e.g. 0.1 s\), got 0", 43),
+    ("interface: model_exchange, me_max_step: 2 m", r"me_max_step: ", 43),
+    ("interface: model_exchange, me_method: rk4, me_max_step: 1 ms", r"me_max_step applies to me_method cvode", 43),
 ])
 def test_bad_node_options_are_located_errors(fmus, tmp_path, keys, words, col):
     path = tmp_path / "d.yaml"

@@ -38,12 +38,11 @@ CS_TOL, ME_TOL = 1e-12, 1e-8
 # co-simulation: both masters pass h_k = t_k+1 - t_k (fmu_block.FMUBlock._step_size), so
 # Roberts' internal Euler steps of 1e-6 s are the same in number and the outputs agree exactly
 CS_TOL_OF: dict[str, float] = {}
-# Roberts (ME): y2 stays below 3.7e-5, and both CVode runs at rtol 1e-10 hold it to an absolute
-# 1e-10 (rtol x nominal 1): each is a few 1e-8 of y2's own scale from the truth (Radau at rtol
-# 1e-13: this import 2.0e-8 (y2), 5.2e-8 (y3)), with different step choices (fmpy caps its
-# steps at (stop - start)/50), so the two differ by that much (measured 4.9e-8);
-# test_roberts_model_exchange_against_radau checks the truth itself
-ME_TOL_OF = {"Roberts": 1e-7}
+# model exchange: CVode's step is bounded by a fiftieth of the run, fmpy's bound, so both
+# take the same steps and agree to rounding; at rtol 1e-10 each is itself up to 5e-8 of an
+# output's scale from the truth (VanDerPol over 20 s; Roberts 2.0e-8), so the comparison
+# shows the same integration, test_roberts_model_exchange_against_radau the accuracy
+ME_TOL_OF: dict[str, float] = {}
 # held input values by FMI type (Feedthrough passes them through)
 HELD = {"Float64": 1.5, "Real": 1.5, "Float32": 1.25, "Boolean": 1, "Enumeration": 2}
 STOP = {"Roberts": 1.0, "Feedthrough": 1.0}  # shorter windows (Roberts' own runs to 1e8 s)
@@ -306,12 +305,13 @@ def test_array_parameters_of_the_wrong_shape_and_structural_parameters_are_refus
             load_diagram(yaml)
 
 
-@pytest.mark.parametrize("tol, bound", [(None, 1e-7), (1e-12, 2e-9)])
+@pytest.mark.parametrize("tol, bound", [(None, 5e-8), (1e-12, 2e-9)])
 def test_roberts_model_exchange_against_radau(tmp_path, tol, bound):
     """The stiff Roberts problem (y1' = -0.04 y1 + 1e4 y2 y3, y3' = 3e7 y2^2, y1 + y2 + y3 = 1)
     at crawlerfeed's defaults and at me_tolerance 1e-12, against scipy's Radau at rtol 1e-13:
-    measured 1.8e-9 / 2.0e-8 / 5.2e-8 of each output's scale at the default, 1.4e-11 / 7.4e-10 /
-    4.1e-10 at 1e-12 (the old default, rk4 x 10, was 7.8e-5 off with status ok)."""
+    measured 3.8e-10 / 2.0e-8 / 1.1e-8 of each output's scale at the default (rtol 1e-10, steps
+    bounded by 0.02 s), 1.4e-11 / 7.4e-10 / 4.1e-10 at 1e-12 (the old default, rk4 x 10, was
+    7.8e-5 off with status ok)."""
     from scipy.integrate import solve_ivp
 
     path = _one("Roberts")

@@ -98,6 +98,10 @@ def run(strategy, progress: bool = False, chunk: int = 5000) -> Result:
     exp = strategy.exp
     t0 = exp.start
     rows = Rows(strategy)
+    for block in getattr(strategy, "blocks", ()):  # blocks that adapt to the run's length (FMU model exchange)
+        span = getattr(block, "run_span", None)
+        if span is not None:
+            span(t0, exp.stop)
     try:
         strategy.initialize(t0)
     except FAILURES as exc:
