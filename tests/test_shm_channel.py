@@ -1,0 +1,78 @@
+"""The isolation channel (fmus/shm_channel.py) between this process and a forked answerer:
+every call answered with its own values, no wake-up lost, in both ways of waiting (the C
+helper with its conditional wake-up, and the Python fallback).
+
+A lost wake-up would leave a side asleep until its slice ends: the slices here are 5 s and
+every wait must succeed within one, so a lost wake-up fails the test instead of slowing it.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import pytest
+
+from crawlerfeed.fmus import shm_channel as sc
+
+pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="futex waits: Linux")
+SLICE = 5.0
+
+
+def _answerer(ch: sc.Channel) -> None:
+    """The worker's side: y = 2 u + t + h, op 0 ends."""
+    last = 0
+    while True:
+        seq = ch.next_request(last, SLICE)
+        if seq is None:
+            os._exit(3)  # no request within a slice: the caller's post was lost
+        last, op = seq, ch.op.value  # read before the reply: the next call may follow at once
+        ch.y[0] = 2.0 * ch.u[0] + ch.th[0] + ch.th[1]
+        ch.y[1] = float(op)
+        ch.reply(seq, 0)
+        if op == 0:
+            os._exit(0)
+
+
+@pytest.mark.parametrize("use_c", [True, False], ids=["C", "Python"])
+@pytest.mark.parametrize("spin", ["adaptive", "never"])
+def test_every_call_is_answered_with_its_own_values(use_c, spin, monkeypatch):
+    if use_c and sc._helper() is None:
+        pytest.skip("no C compiler for the helper")
+    if spin == "never":  # every wait goes to sleep: each post must wake the other side
+        monkeypatch.setattr(sc, "SPIN_MAX_NS", 0)
+        monkeypatch.setattr(sc, "SPIN_MIN_NS", 0)
+        monkeypatch.setattr(sc, "PROBE_NS", 0)
+    ch = sc.Channel(use_c=use_c)
+    assert ch._c == use_c
+    ch.ports(1, 2)
+    if spin == "never":
+        ch.spin = 0
+    pid = os.fork()
+    if pid == 0:
+        try:
+            _answerer(ch)
+        finally:
+            os._exit(4)
+    try:
+        for k in range(1, 3001):
+            seq = ch.post(k % 7 + 1, k * 1e-4, 1e-4, [float(k)])
+            assert ch.answered(seq, SLICE), f"call {k} not answered within {SLICE} s"
+            assert ch.status.value == 0 and ch.y[1] == k % 7 + 1
+            assert ch.y[0] == 2.0 * k + k * 1e-4 + 1e-4
+        seq = ch.post(0, 0.0, 0.0, [0.0])
+        assert ch.answered(seq, SLICE)
+    finally:
+        _, status = os.waitpid(pid, 0)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0
+    assert sum(ch.waits) >= 3001
+    if spin == "never":
+        assert ch.waits[sc.SPUN] == 0
+
+
+def test_a_wait_with_no_answer_times_out():
+    ch = sc.Channel()
+    ch.ports(1, 1)
+    seq = ch.post(1, 0.0, 0.0, [0.0])  # nobody answers
+    assert not ch.answered(seq, 0.02)
+    assert ch.caller_sleeps.value == 0  # the sleep flag is cleared on the way out
