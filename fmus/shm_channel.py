@@ -14,38 +14,49 @@ processor; a cheap FMU's step is a few µs. But a spin pays only when the other 
 the same time, on a processor of its own; on an oversubscribed machine spinning only burns
 the share of processor time the other side needs. So:
 
-- each side publishes whether it sleeps (a flag beside the sequence numbers); a waiter whose
-  peer was asleep when the call was posted (it has to be woken, which takes longer than any
-  useful spin) sleeps at once;
-- otherwise it spins on a budget that adapts, as an adaptive mutex's does: up to twice the
-  time answers took while they came during the spin (at most SPIN_MAX_NS), a quarter of it
-  after a spin that failed;
-- every PROBE-th wait spins anyway (on at least PROBE_NS), so that a pair that went to
-  sleeping in turns finds out when processors are free again.
+- each side measures whether it gets a processor when it wants one: its thread's time spent
+  runnable but not running (/proc/thread-self/schedstat), over windows of WINDOW waits. Below
+  CROWDED_NS per wait (and at the start) the machine has processors to spare: every wait
+  spins up to SPIN_MAX_NS (waking a sleeping side there costs more: a halted virtual
+  processor took ~38 µs to answer a futex wake); a spinning process that has to share its
+  processor is soon preempted, which shows as delay in the next window;
+- on a crowded machine a waiter whose peer was asleep when the call was posted (it has to
+  be woken, which takes longer than any useful spin) sleeps at once (each side publishes
+  whether it sleeps, a flag beside the sequence numbers); otherwise it spins on a budget
+  that adapts, as an adaptive mutex's does: up to twice the time answers took while they
+  came during the spin, a quarter of it after a spin that failed; every PROBE-th wait spins
+  anyway (on at least PROBE_NS).
 
 On a machine with processors to spare both sides spin and a call costs a few microseconds;
-on an oversubscribed one both sleep and no processor time goes to spinning. Where a C
-compiler exists the publishing and the waiting run in C (c/cf_shm_wait.c, compiled on first
-use like the step helper; CRAWLERFEED_FMU_STEP_HELPER=off does without): a post then wakes
-the peer only when it sleeps (the C code fences the flag against the sequence number, which
-Python cannot), so the fast path makes no system call; a ctypes futex call costs ~2 µs.
-Without futexes (not Linux) the wait sleeps in short slices instead.
+on an oversubscribed one both sleep and no processor time goes to spinning. Every post
+wakes the other side (FUTEX_WAKE), sleeping or not: the flags only steer the spin, so no
+wake-up can be lost to a stale flag (skipping the wake when the peer spins would need a
+fence between the flag and the sequence number, which Python cannot give; in C it measured
+no faster: the wake's system call overlaps the other side's work). Without futexes (not
+Linux) the wait sleeps in short slices instead.
 
-Layout (bytes): 0 request seq (int32) | 4 reply seq | 8 op | 12 status | 16 t | 24 h |
-32 caller sleeps (int32) | 36 worker sleeps | 40 u[nu] | 40 + 8 nu y[ny].
+Layout (bytes; each sequence number and flag on a cache line of its own, so that a spinning
+side's reads do not pull the lines the other side is writing): 0 request seq (int32) | 64
+reply seq | 128 caller sleeps | 192 worker sleeps | 256 op | 260 status | 264 t | 272 h |
+280 u[nu] | 280 + 8 nu y[ny].
 """
 
 from __future__ import annotations
 
 import ctypes
 import mmap
+import os
 import platform
 import time
 
-SPIN_MAX_NS = 40_000  # the longest spin before sleeping on the futex
+SPIN_MAX_NS = 50_000  # the longest spin before sleeping on the futex
 SPIN_MIN_NS = 1_000
 PROBE, PROBE_NS = 16, 10_000  # every PROBE-th wait spins at least PROBE_NS, whatever the peer does
-HEADER = 40
+# waits per look at the run-queue delay, and the delay per wait that means crowded: measured
+# 17-20 µs per wait with 3 CPU-bound processes on 2 processors, 0 spinning with processors to
+# spare, 0.2-6 µs sleeping there (a halted virtual processor's wake-up)
+WINDOW, CROWDED_NS = 512, 10_000
+HEADER = 280
 _FUTEX_WAIT, _FUTEX_WAKE = 0, 1
 _SYS_FUTEX = {"x86_64": 202, "amd64": 202, "aarch64": 98, "arm64": 98}.get(platform.machine().lower())
 # how a wait ended (Channel.waits): there at once, during the spin, slept after a spin, slept at once
@@ -66,33 +77,8 @@ def _libc():
 
 
 _LIBC = _libc()
-_HELPER: dict = {}
-
-
-def _helper():
-    """c/cf_shm_wait.c loaded (cf_shm_publish, cf_shm_wait), or None: the Python waits."""
-    if "lib" not in _HELPER:
-        lib = None
-        if _LIBC is not None:
-            from crawlerfeed.envvars import env_switch
-            from crawlerfeed.errors import UserError
-
-            try:
-                if env_switch("CRAWLERFEED_FMU_STEP_HELPER", True):
-                    from .build import cached_shared_library
-                    from .c_models import C_DIR
-
-                    lib = ctypes.CDLL(str(cached_shared_library(C_DIR / "cf_shm_wait.c")))
-                    p = ctypes.c_void_p
-                    lib.cf_shm_publish.argtypes = [p, ctypes.c_int32, p]
-                    lib.cf_shm_publish.restype = ctypes.c_int
-                    lib.cf_shm_wait.argtypes = [p, ctypes.c_int32, ctypes.c_int, ctypes.c_int64, ctypes.c_int64, p, p]
-                    lib.cf_shm_wait.restype = ctypes.c_int
-            except (UserError, OSError, AttributeError):
-                lib = None  # no compiler, or it cannot be loaded: the Python waits
-        _HELPER["lib"] = lib
-    return _HELPER["lib"]
-
+# FUTEX_WAKE(uaddr, 1): syscall number, operation and count as ctypes values (uaddr per channel)
+_C_SYS, _C_WAKE, _C_ONE = ctypes.c_long(_SYS_FUTEX or 0), ctypes.c_int(_FUTEX_WAKE), ctypes.c_int(1)
 
 CAPACITY = 1 << 17  # port values the area can hold (1 MiB of address space; pages are touched as used)
 
@@ -101,27 +87,25 @@ class Channel:
     """The shared call area (made before forking the worker, sized by ``ports`` after the
     worker has built its block and told the ports)."""
 
-    def __init__(self, use_c: bool = True):
+    def __init__(self):
         self.mm = mmap.mmap(-1, HEADER + 8 * CAPACITY)  # anonymous, MAP_SHARED: both processes see it
         self.req = ctypes.c_int32.from_buffer(self.mm, 0)
-        self.rep = ctypes.c_int32.from_buffer(self.mm, 4)
-        self.op = ctypes.c_int32.from_buffer(self.mm, 8)
-        self.status = ctypes.c_int32.from_buffer(self.mm, 12)
-        self.th = (ctypes.c_double * 2).from_buffer(self.mm, 16)
-        self.caller_sleeps = ctypes.c_int32.from_buffer(self.mm, 32)
-        self.worker_sleeps = ctypes.c_int32.from_buffer(self.mm, 36)
+        self.rep = ctypes.c_int32.from_buffer(self.mm, 64)
+        self.caller_sleeps = ctypes.c_int32.from_buffer(self.mm, 128)
+        self.worker_sleeps = ctypes.c_int32.from_buffer(self.mm, 192)
+        self.op = ctypes.c_int32.from_buffer(self.mm, 256)
+        self.status = ctypes.c_int32.from_buffer(self.mm, 260)
+        self.th = (ctypes.c_double * 2).from_buffer(self.mm, 264)
         self._req_addr = ctypes.addressof(self.req)
         self._rep_addr = ctypes.addressof(self.rep)
+        # the wake-up's arguments made once (a ctypes call converting them costs 0.6 µs more)
+        self._wake_req = (_C_SYS, ctypes.c_void_p(self._req_addr), _C_WAKE, _C_ONE)
+        self._wake_rep = (_C_SYS, ctypes.c_void_p(self._rep_addr), _C_WAKE, _C_ONE)
         self.spin = SPIN_MAX_NS // 2  # this process's spin budget (ns), adapted by every wait
         self.waits = [0, 0, 0, 0]  # this process's waits by how they ended (AT_ONCE ... SLEPT_AT_ONCE)
-        lib = _helper() if use_c else None
-        self._c = lib is not None
-        if lib is not None:
-            self._publish, self._cwait = lib.cf_shm_publish, lib.cf_shm_wait
-            self._spun = ctypes.c_int64(0)
-            self._spun_ref = ctypes.byref(self._spun)
-            self._caller_sleeps_addr = ctypes.addressof(self.caller_sleeps)
-            self._worker_sleeps_addr = ctypes.addressof(self.worker_sleeps)
+        self.crowded = False  # no processor to spare (from the run-queue delay every WINDOW waits)
+        self._delay0 = None  # (waits, run-queue delay in ns) at the window's start
+        self._count = 0
         self.ports(0, 0)
 
     def ports(self, nu: int, ny: int) -> None:
@@ -139,40 +123,34 @@ class Channel:
         if self.nu:
             self.u[:self.nu] = u
         seq = self.req.value + 1
-        if self._c:
-            self._peer_slept = self._publish(self._req_addr, seq, self._worker_sleeps_addr)
-            return seq
         self._peer_slept = self.worker_sleeps.value  # before the post: a worker asleep has to be woken
         self.req.value = seq
-        _wake(self._req_addr)
+        if _LIBC is not None:
+            _LIBC.syscall(*self._wake_req)
         return seq
 
     def answered(self, seq: int, slice_s: float) -> bool:
         """Wait up to about slice_s for the reply to request seq (True when it is there)."""
-        return self._wait(self.rep, self._rep_addr, seq, slice_s, False, self.caller_sleeps,
-                          self._caller_sleeps_addr if self._c else 0)
+        return self._wait(self.rep, self._rep_addr, seq, slice_s, False, self.caller_sleeps)
 
     # -- the worker's side ---------------------------------------------------------------------
     def next_request(self, last: int, slice_s: float) -> int | None:
         """The number of a request newer than `last`, waiting up to about slice_s; None if none."""
-        ok = self._wait(self.req, self._req_addr, last, slice_s, True, self.worker_sleeps,
-                        self._worker_sleeps_addr if self._c else 0)
+        ok = self._wait(self.req, self._req_addr, last, slice_s, True, self.worker_sleeps)
         return self.req.value if ok else None
 
     def reply(self, seq: int, status: int) -> None:
         self.status.value = status
-        if self._c:
-            self._peer_slept = self._publish(self._rep_addr, seq, self._caller_sleeps_addr)
-            return
         self._peer_slept = self.caller_sleeps.value
         self.rep.value = seq
-        _wake(self._rep_addr)
+        if _LIBC is not None:
+            _LIBC.syscall(*self._wake_rep)
 
     # -- waiting -------------------------------------------------------------------------------
     _peer_slept = 0
     peer_aware = True  # sleep at once when the peer was asleep (off: spin on the budget all the same)
 
-    def _wait(self, cell, addr: int, value: int, slice_s: float, differ: bool, mine, mine_addr: int) -> bool:
+    def _wait(self, cell, addr: int, value: int, slice_s: float, differ: bool, mine) -> bool:
         """Until cell == value (or, with differ, cell != value): a spin when it can pay, then
         the futex (see the module's docstring)."""
         v = cell.value
@@ -180,42 +158,51 @@ class Channel:
             self.waits[AT_ONCE] += 1
             return True
         waits, spin = self.waits, self.spin
-        probe = sum(waits) % PROBE == 0
-        at_once = self._peer_slept and not probe and self.peer_aware
-        budget = 0 if at_once else max(spin, PROBE_NS) if probe else spin
-        if mine_addr:
-            rc = self._cwait(addr, value, differ, budget, int(slice_s * 1e9), mine_addr, self._spun_ref)
-            if rc == 0:
-                waits[AT_ONCE] += 1
-            elif rc == 1:
-                waits[SPUN] += 1
-                self.spin = min(SPIN_MAX_NS, max(spin, 2 * self._spun.value))
-            elif rc != 0:
-                waits[SLEPT_AT_ONCE if at_once else SLEPT] += 1
-                if not (probe or at_once):
-                    self.spin = max(SPIN_MIN_NS, spin // 4)
-            return rc >= 0
-        if at_once:
-            waits[SLEPT_AT_ONCE] += 1
-            return _sleep(cell, addr, value, slice_s, differ, mine)
-        now = time.perf_counter_ns
-        start = now()
-        end = start + budget
-        while now() < end:
-            v = cell.value
-            if (v != value) if differ else (v == value):
-                waits[SPUN] += 1
-                self.spin = min(SPIN_MAX_NS, max(spin, 2 * (now() - start)))
-                return True
-        waits[SLEPT] += 1
-        if not probe:
-            self.spin = max(SPIN_MIN_NS, spin // 4)
+        self._count = count = self._count + 1
+        if count % WINDOW == 1:
+            self._look(count)
+        if not self.crowded:
+            at_once, probe, budget = False, True, SPIN_MAX_NS  # processors to spare: spin, whoever sleeps
+        else:
+            probe = count % PROBE == 0
+            at_once = self._peer_slept and not probe and self.peer_aware
+            budget = 0 if at_once else max(spin, PROBE_NS) if probe else spin
+        if not at_once:
+            now = time.perf_counter_ns
+            t0 = now()
+            end = t0 + budget
+            while now() < end:
+                v = cell.value
+                if (v != value) if differ else (v == value):
+                    waits[SPUN] += 1
+                    self.spin = min(SPIN_MAX_NS, max(spin, 2 * (now() - t0)))
+                    return True
+            if not probe:
+                self.spin = max(SPIN_MIN_NS, spin // 4)
+        waits[SLEPT_AT_ONCE if at_once else SLEPT] += 1
         return _sleep(cell, addr, value, slice_s, differ, mine)
 
+    def _look(self, count: int) -> None:
+        """Crowded or not, from this thread's run-queue delay per wait over the last window."""
+        delay = _runqueue_delay()
+        if delay is None:
+            return  # not known (not Linux): the crowded policy, which never spins for nothing
+        if self._delay0 is not None:
+            n0, d0 = self._delay0
+            self.crowded = (delay - d0) > CROWDED_NS * (count - n0)
+        self._delay0 = (count, delay)
 
-def _wake(addr: int) -> None:
-    if _LIBC is not None:
-        _LIBC.syscall(_SYS_FUTEX, ctypes.c_void_p(addr), _FUTEX_WAKE, 1, None, None, 0)
+
+def _runqueue_delay() -> int | None:
+    """ns this thread has spent runnable but waiting for a processor (schedstat), or None."""
+    try:
+        fd = os.open("/proc/thread-self/schedstat", os.O_RDONLY)
+        try:
+            return int(os.read(fd, 128).split()[1])
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _sleep(cell, addr: int, value: int, slice_s: float, differ: bool, mine) -> bool:

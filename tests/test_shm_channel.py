@@ -1,6 +1,6 @@
 """The isolation channel (fmus/shm_channel.py) between this process and a forked answerer:
-every call answered with its own values, no wake-up lost, in both ways of waiting (the C
-helper with its conditional wake-up, and the Python fallback).
+every call answered with its own values and no wake-up lost, spinning or sleeping, on a
+machine taken as crowded or as having processors to spare.
 
 A lost wake-up would leave a side asleep until its slice ends: the slices here are 5 s and
 every wait must succeed within one, so a lost wake-up fails the test instead of slowing it.
@@ -34,17 +34,15 @@ def _answerer(ch: sc.Channel) -> None:
             os._exit(0)
 
 
-@pytest.mark.parametrize("use_c", [True, False], ids=["C", "Python"])
+@pytest.mark.parametrize("crowded", [True, False], ids=["crowded", "spare"])
 @pytest.mark.parametrize("spin", ["adaptive", "never"])
-def test_every_call_is_answered_with_its_own_values(use_c, spin, monkeypatch):
-    if use_c and sc._helper() is None:
-        pytest.skip("no C compiler for the helper")
+def test_every_call_is_answered_with_its_own_values(crowded, spin, monkeypatch):
+    monkeypatch.setattr(sc.Channel, "_look", lambda self, count: setattr(self, "crowded", crowded))
     if spin == "never":  # every wait goes to sleep: each post must wake the other side
         monkeypatch.setattr(sc, "SPIN_MAX_NS", 0)
         monkeypatch.setattr(sc, "SPIN_MIN_NS", 0)
         monkeypatch.setattr(sc, "PROBE_NS", 0)
-    ch = sc.Channel(use_c=use_c)
-    assert ch._c == use_c
+    ch = sc.Channel()
     ch.ports(1, 2)
     if spin == "never":
         ch.spin = 0
@@ -68,6 +66,19 @@ def test_every_call_is_answered_with_its_own_values(use_c, spin, monkeypatch):
     assert sum(ch.waits) >= 3001
     if spin == "never":
         assert ch.waits[sc.SPUN] == 0
+
+
+def test_the_machine_is_crowded_when_waits_wait_for_a_processor(monkeypatch):
+    """The run-queue delay per wait over a window decides: above CROWDED_NS crowded."""
+    ch = sc.Channel()
+    delays = iter([0, sc.WINDOW * sc.CROWDED_NS * 3, sc.WINDOW * sc.CROWDED_NS * 3 + 1000])
+    monkeypatch.setattr(sc, "_runqueue_delay", lambda: next(delays))
+    assert not ch.crowded  # at the start: processors to spare
+    ch._look(1)
+    ch._look(1 + sc.WINDOW)
+    assert ch.crowded
+    ch._look(1 + 2 * sc.WINDOW)
+    assert not ch.crowded
 
 
 def test_a_wait_with_no_answer_times_out():
