@@ -15,11 +15,13 @@ the same time, on a processor of its own; on an oversubscribed machine spinning 
 the share of processor time the other side needs. So:
 
 - each side measures whether it gets a processor when it wants one: its thread's time spent
-  runnable but not running (/proc/thread-self/schedstat), over windows of WINDOW waits. Below
-  CROWDED_NS per wait (and at the start) the machine has processors to spare: every wait
-  spins up to SPIN_MAX_NS (waking a sleeping side there costs more: a halted virtual
-  processor took ~38 µs to answer a futex wake); a spinning process that has to share its
-  processor is soon preempted, which shows as delay in the next window;
+  runnable but not running (/proc/thread-self/schedstat), over windows of WINDOW waits. It
+  starts as on a crowded machine, for a first window of TRIAL waits; a window below CROWDED_NS per wait starts a trial of
+  TRIAL waits with every wait spinning up to SPIN_MAX_NS (where processors are to spare,
+  waking a sleeping side costs more than that: a halted virtual processor took ~38 µs to
+  answer a futex wake). A spinning process that has to share its processor is soon
+  preempted, which shows as delay at once (150 µs per wait): the trial ends, and the next
+  one waits twice as many windows (up to BACKOFF_MAX); a trial that holds goes on;
 - on a crowded machine a waiter whose peer was asleep when the call was posted (it has to
   be woken, which takes longer than any useful spin) sleeps at once (each side publishes
   whether it sleeps, a flag beside the sequence numbers); otherwise it spins on a budget
@@ -28,12 +30,16 @@ the share of processor time the other side needs. So:
   anyway (on at least PROBE_NS).
 
 On a machine with processors to spare both sides spin and a call costs a few microseconds;
-on an oversubscribed one both sleep and no processor time goes to spinning. Every post
-wakes the other side (FUTEX_WAKE), sleeping or not: the flags only steer the spin, so no
-wake-up can be lost to a stale flag (skipping the wake when the peer spins would need a
-fence between the flag and the sequence number, which Python cannot give; in C it measured
-no faster: the wake's system call overlaps the other side's work). Without futexes (not
-Linux) the wait sleeps in short slices instead.
+on an oversubscribed one both sleep and no processor time goes to spinning.
+
+The wake-up (FUTEX_WAKE, ~2 µs through ctypes) is skipped when the other side does not
+sleep, on x86-64: the sleeper stores its flag and then, in the kernel, reads the sequence
+number (futex_wait orders the two with a full barrier); the poster stores the sequence
+number, takes a full fence (acquiring and releasing a lock: locked instructions on x86) and
+reads the flag. Of two such store-fence-load pairs at least one load sees the other's store,
+so either the poster sees the flag and wakes, or the sleeper's FUTEX_WAIT sees the new
+number and does not sleep: no wake-up is lost. Elsewhere every post wakes. Without futexes
+(not Linux) the wait sleeps in short slices instead.
 
 Layout (bytes; each sequence number and flag on a cache line of its own, so that a spinning
 side's reads do not pull the lines the other side is writing): 0 request seq (int32) | 64
@@ -47,6 +53,7 @@ import ctypes
 import mmap
 import os
 import platform
+import threading
 import time
 
 SPIN_MAX_NS = 50_000  # the longest spin before sleeping on the futex
@@ -56,6 +63,7 @@ PROBE, PROBE_NS = 16, 10_000  # every PROBE-th wait spins at least PROBE_NS, wha
 # 17-20 µs per wait with 3 CPU-bound processes on 2 processors, 0 spinning with processors to
 # spare, 0.2-6 µs sleeping there (a halted virtual processor's wake-up)
 WINDOW, CROWDED_NS = 512, 10_000
+TRIAL, BACKOFF_MAX = 64, 64  # waits of a first window (and of a trial); windows before a trial, at most
 HEADER = 280
 _FUTEX_WAIT, _FUTEX_WAKE = 0, 1
 _SYS_FUTEX = {"x86_64": 202, "amd64": 202, "aarch64": 98, "arm64": 98}.get(platform.machine().lower())
@@ -77,6 +85,8 @@ def _libc():
 
 
 _LIBC = _libc()
+_FENCE = threading.Lock()  # acquire + release: a full memory fence on x86 (see the docstring)
+_SKIP_WAKE = platform.machine().lower() in ("x86_64", "amd64")  # when the other side does not sleep
 # FUTEX_WAKE(uaddr, 1): syscall number, operation and count as ctypes values (uaddr per channel)
 _C_SYS, _C_WAKE, _C_ONE = ctypes.c_long(_SYS_FUTEX or 0), ctypes.c_int(_FUTEX_WAKE), ctypes.c_int(1)
 
@@ -103,9 +113,10 @@ class Channel:
         self._wake_rep = (_C_SYS, ctypes.c_void_p(self._rep_addr), _C_WAKE, _C_ONE)
         self.spin = SPIN_MAX_NS // 2  # this process's spin budget (ns), adapted by every wait
         self.waits = [0, 0, 0, 0]  # this process's waits by how they ended (AT_ONCE ... SLEPT_AT_ONCE)
-        self.crowded = False  # no processor to spare (from the run-queue delay every WINDOW waits)
+        self.crowded = True  # no processor to spare (from the run-queue delay, see _look)
         self._delay0 = None  # (waits, run-queue delay in ns) at the window's start
-        self._count = 0
+        self._count, self._next_look = 0, 1
+        self._backoff = self._countdown = 1  # windows between trials of spinning; left before the next
         self.ports(0, 0)
 
     def ports(self, nu: int, ny: int) -> None:
@@ -126,6 +137,11 @@ class Channel:
         self._peer_slept = self.worker_sleeps.value  # before the post: a worker asleep has to be woken
         self.req.value = seq
         if _LIBC is not None:
+            if _SKIP_WAKE:
+                with _FENCE:
+                    pass
+                if not self.worker_sleeps.value:
+                    return seq
             _LIBC.syscall(*self._wake_req)
         return seq
 
@@ -144,6 +160,11 @@ class Channel:
         self._peer_slept = self.caller_sleeps.value
         self.rep.value = seq
         if _LIBC is not None:
+            if _SKIP_WAKE:
+                with _FENCE:
+                    pass
+                if not self.caller_sleeps.value:
+                    return
             _LIBC.syscall(*self._wake_rep)
 
     # -- waiting -------------------------------------------------------------------------------
@@ -159,7 +180,7 @@ class Channel:
             return True
         waits, spin = self.waits, self.spin
         self._count = count = self._count + 1
-        if count % WINDOW == 1:
+        if count >= self._next_look:
             self._look(count)
         if not self.crowded:
             at_once, probe, budget = False, True, SPIN_MAX_NS  # processors to spare: spin, whoever sleeps
@@ -185,11 +206,21 @@ class Channel:
     def _look(self, count: int) -> None:
         """Crowded or not, from this thread's run-queue delay per wait over the last window."""
         delay = _runqueue_delay()
+        self._next_look = count + (WINDOW if self._delay0 is not None else TRIAL)  # a short first window
         if delay is None:
             return  # not known (not Linux): the crowded policy, which never spins for nothing
         if self._delay0 is not None:
             n0, d0 = self._delay0
-            self.crowded = (delay - d0) > CROWDED_NS * (count - n0)
+            low = (delay - d0) <= CROWDED_NS * (count - n0)
+            if not self.crowded and not low:  # a spinning window waited for a processor
+                self.crowded, self._backoff = True, min(2 * self._backoff, BACKOFF_MAX)
+                self._countdown = self._backoff
+            elif not self.crowded:  # spinning pays: go on, and try again soon after a change
+                self._backoff = 1
+            elif low:
+                self._countdown -= 1
+                if self._countdown <= 0:  # a trial: a short first window
+                    self.crowded, self._next_look = False, count + TRIAL
         self._delay0 = (count, delay)
 
 

@@ -68,17 +68,33 @@ def test_every_call_is_answered_with_its_own_values(crowded, spin, monkeypatch):
         assert ch.waits[sc.SPUN] == 0
 
 
-def test_the_machine_is_crowded_when_waits_wait_for_a_processor(monkeypatch):
-    """The run-queue delay per wait over a window decides: above CROWDED_NS crowded."""
+def test_spinning_is_tried_where_waits_get_a_processor_and_backs_off_where_not(monkeypatch):
+    """The run-queue delay per wait over a window decides: a low window starts a trial of
+    spinning, a trial that waited for a processor ends it and doubles the windows before
+    the next trial."""
     ch = sc.Channel()
-    delays = iter([0, sc.WINDOW * sc.CROWDED_NS * 3, sc.WINDOW * sc.CROWDED_NS * 3 + 1000])
-    monkeypatch.setattr(sc, "_runqueue_delay", lambda: next(delays))
-    assert not ch.crowded  # at the start: processors to spare
-    ch._look(1)
-    ch._look(1 + sc.WINDOW)
+    total = [0]
+
+    def look(delay_per_wait):  # the next look, after the waits of the window, at that delay
+        n = ch._next_look - ch._count if ch._count else 1
+        total[0] += delay_per_wait * n
+        ch._count += n
+        ch._look(ch._count)
+
+    monkeypatch.setattr(sc, "_runqueue_delay", lambda: total[0])
+    assert ch.crowded  # at the start: as on a crowded machine
+    look(0)
+    look(sc.CROWDED_NS / 2)  # a window without waiting for a processor: a trial
+    assert not ch.crowded and ch._next_look - ch._count == sc.TRIAL
+    look(15 * sc.CROWDED_NS)  # the trial waited for a processor: crowded, next trial in 2 windows
+    assert ch.crowded and ch._backoff == 2
+    look(0)
     assert ch.crowded
-    ch._look(1 + 2 * sc.WINDOW)
+    look(0)
     assert not ch.crowded
+    look(0)  # the trial holds: spinning goes on
+    look(0)
+    assert not ch.crowded and ch._backoff == 1
 
 
 def test_a_wait_with_no_answer_times_out():
