@@ -85,7 +85,6 @@ def _libc():
 
 
 _LIBC = _libc()
-_FENCE = threading.Lock()  # acquire + release: a full memory fence on x86 (see the docstring)
 _SKIP_WAKE = platform.machine().lower() in ("x86_64", "amd64")  # when the other side does not sleep
 # FUTEX_WAKE(uaddr, 1): syscall number, operation and count as ctypes values (uaddr per channel)
 _C_SYS, _C_WAKE, _C_ONE = ctypes.c_long(_SYS_FUTEX or 0), ctypes.c_int(_FUTEX_WAKE), ctypes.c_int(1)
@@ -106,6 +105,10 @@ class Channel:
         self.op = ctypes.c_int32.from_buffer(self.mm, 256)
         self.status = ctypes.c_int32.from_buffer(self.mm, 260)
         self.th = (ctypes.c_double * 2).from_buffer(self.mm, 264)
+        # acquired and released after a post: a full memory fence on x86 (see the docstring); one
+        # per channel, made before the fork and used by its one caller, so that no fork can copy
+        # it held by another thread
+        self._fence = threading.Lock()
         self._req_addr = ctypes.addressof(self.req)
         self._rep_addr = ctypes.addressof(self.rep)
         # the wake-up's arguments made once (a ctypes call converting them costs 0.6 µs more)
@@ -138,7 +141,7 @@ class Channel:
         self.req.value = seq
         if _LIBC is not None:
             if _SKIP_WAKE:
-                with _FENCE:
+                with self._fence:
                     pass
                 if not self.worker_sleeps.value:
                     return seq
@@ -161,7 +164,7 @@ class Channel:
         self.rep.value = seq
         if _LIBC is not None:
             if _SKIP_WAKE:
-                with _FENCE:
+                with self._fence:
                     pass
                 if not self.caller_sleeps.value:
                     return
