@@ -236,11 +236,19 @@ def test_ctrl_c_stops_a_compiled_run_between_chunks(tmp_path):
                  .replace("output_interval: 1e-2 s", "output_interval: 1 s"))
     main(["run", str(f), "--stop", "0.01", "--engine", "compiled", "--quiet"])   # built before timing
     script = "import sys; from crawlerfeed.cli import entry_point; sys.argv[0] = 'crawlerfeed'; entry_point()"
-    proc = subprocess.Popen([sys.executable, "-c", script, "run", str(f), "--engine", "compiled", "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-c", script, "run", str(f), "--engine", "compiled"],
                             stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
                             cwd=tmp_path)   # outside the checkout, whose crawlerfeed/ would shadow the install
-    time.sleep(4.0)
-    assert proc.poll() is None, proc.stderr.read()
+    # SIGINT once the C loop runs (its progress bar has drawn), not after a fixed sleep: on a
+    # loaded machine the start-up alone can outlast any sleep, and a signal during the imports
+    # tests Python's KeyboardInterrupt, not the run's handler
+    seen = ""
+    while not ("simulating" in seen and "%" in seen.split("simulating", 1)[1]):
+        c = proc.stderr.read(1)
+        assert c, f"the run ended before it was interrupted: {seen}"
+        seen += c
+    time.sleep(0.5)
+    assert proc.poll() is None, seen + proc.stderr.read()
     sent = time.perf_counter()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=20)
