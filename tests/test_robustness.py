@@ -120,7 +120,7 @@ def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path) -> subproc
            "CRAWLERFEED_CC_CACHE": str(cc_cache), "CRAWLERFEED_ISOLATE_FMUS": "auto",
            **{k: _fill(v, work, fmus) for k, v in case.env.items()}}
     argv = CLI + [_fill(a, work, fmus) for a in case.argv]
-    start = time.perf_counter()
+    start, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             errors="replace", preexec_fn=_limits, start_new_session=True)
     try:
@@ -141,6 +141,8 @@ def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path) -> subproc
             os.killpg(proc.pid, 9)
     done = subprocess.CompletedProcess(argv, proc.returncode, out, err)
     done.wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the case's process, reaped above
+    done.cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return done
 
 

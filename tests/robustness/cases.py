@@ -8,7 +8,7 @@ Two sources:
   ``timeout``, ``max_stderr``, ``max_errors``); a line ending in ``#!`` is where the error
   must be located (``file:line:``); ``#: file: NAME`` starts a further file of the case.
 - the generated cases below: inputs that cannot be written as plain UTF-8 text (encodings,
-  10 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
+  2 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
   archives and FMUs that fail inside their binary (built from ``fmu/failing.c``), and
   interrupted runs.
 
@@ -165,18 +165,21 @@ def _interrupted(work: Path, proc) -> None:
 
 
 def _about_as_fast_as_libyaml(work: Path, proc) -> None:
-    """`check` of a 10 MB file within 3 times a bare libyaml load of it (+ 5 s to start):
-    a bound that holds on a slow, shared machine as well as on a fast one (the pure-Python
-    parser took 45-70 s, some 20 times libyaml's time)."""
+    """`check` of a 2 MB file within 3 times the CPU time of a bare libyaml load of it, plus
+    1 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
+    two sides unequally (the case and the bare load run at different moments), not their CPU
+    times. Measured (PyYAML 6, 2 MB): bare libyaml 1.2 s, check 2.4 s, the pure-Python
+    parser 4.9 s, i.e. check on it about 6 s against the bound's 4.5 s; the margins on both
+    sides are those the 10 MB file had against a wall-time bound with 5 s to start."""
     import time
 
     import yaml
 
     text = (work / "p.yaml").read_text()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    bare = time.perf_counter() - t0
-    assert proc.wall <= 3 * bare + 5.0, f"check took {proc.wall:.1f} s, a bare libyaml load {bare:.1f} s"
+    bare = time.process_time() - t0
+    assert proc.cpu <= 3 * bare + 1.0, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
 
 
 def encoding_cases() -> list[Case]:
@@ -201,13 +204,13 @@ def size_cases() -> list[Case]:
            "  body: {type: mass, parameter_sets: [s0], inputs: {F: 0 N}}", ""]
     entry = "    {name}: {{value: 1.5 kg, source: 'a measured mass, see the test bench notes'}}"
     params = ["parameter_sets:", "  s0: {m: 1 kg}", "  s1:"]
-    params += [entry.format(name=f"p{i}") for i in range(10_000_000 // len(entry))] + [""]
+    params += [entry.format(name=f"p{i}") for i in range(2_000_000 // len(entry))] + [""]
     return [
         Case("check_3000_node_chain", {"d.yaml": "\n".join(chain)}, exit=0, timeout=25, finding=4,
              stderr_not=["."]),
         Case("run_3000_outputs", {"d.yaml": "\n".join(chain)}, argv=["run", "@D@", "--quiet", "--json"],
              exit=0, timeout=40, finding=4),
-        Case("check_10_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
+        Case("check_2_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
              finding=6, check=_about_as_fast_as_libyaml),
     ]
 
