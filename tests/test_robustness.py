@@ -1,8 +1,11 @@
 """Black-box robustness: the CLI on a corpus of bad, hostile and failing inputs.
 
-Every case (tests/robustness/, see its cases.py) runs the installed console script in a
-separate process, in a fresh folder outside the checkout with its own TMPDIR and a bounded
-address space (2 GiB) and wall time, and must end with:
+Every case (tests/robustness/, see its cases.py) runs the console script's entry point in a
+separate process of its own session, in a fresh folder outside the checkout with its own
+environment, TMPDIR and a bounded address space (2 GiB) and wall time. The process is forked
+from a server that has already imported numpy, scipy and PyYAML (tests/robustness/zygote.py:
+a case's process is still its own, and imports crawlerfeed afresh; only 0.3-0.5 s of
+interpreter start and library imports is shared). Each case must end with:
 
 - the expected exit code (2 for a user mistake or an invalid diagram, 1 for a failed run,
   0 for inputs that are merely large, 130/143 for SIGINT/SIGTERM), never killed by a signal;
@@ -19,13 +22,18 @@ issue, so that fixing one turns its case into a pass.
 from __future__ import annotations
 
 import importlib.util
+import io
+import json
+import locale
 import math
 import os
 import re
 import resource
 import shutil
+import socket
 import subprocess
 import sys
+import threading
 import time
 import zipfile
 from pathlib import Path
@@ -37,8 +45,7 @@ _spec = importlib.util.spec_from_file_location("robustness_cases", HERE / "robus
 corpus = sys.modules["robustness_cases"] = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(corpus)
 
-EXE = Path(sys.executable).with_name("crawlerfeed")
-CLI = [str(EXE)] if EXE.exists() else [sys.executable, "-m", "crawlerfeed.cli"]
+EXE = Path(sys.executable).with_name("crawlerfeed")  # argv[0] of a case, as the console script's
 MEMORY_LIMIT = 2 << 30  # bytes of address space per case: a blow-up fails, it does not swap the machine
 
 # the cases whose fix has not landed yet (xfail, strict, with the case's finding)
@@ -94,18 +101,94 @@ def cc_cache(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("cc-cache")
 
 
+# ------------------------------------------------------------------ the case's process
+class Forked:
+    """A case's process forked by the server (tests/robustness/zygote.py), with the part of
+    subprocess.Popen's interface run_case uses: pid, poll, wait, send_signal, communicate
+    (text, universal newlines, errors replaced, as Popen(text=True, errors="replace")),
+    returncode (negative: killed by that signal) and cpu, its user + system CPU time [s]."""
+
+    def __init__(self, server: socket.socket, request: dict):
+        out_r, out_w = os.pipe()
+        err_r, err_w = os.pipe()
+        null = os.open(os.devnull, os.O_RDONLY)
+        try:
+            socket.send_fds(server, [json.dumps(request).encode()], [null, out_w, err_w])
+        finally:
+            for fd in (null, out_w, err_w):
+                os.close(fd)
+        reply = server.recv(256).decode().split()
+        if reply[:1] != ["pid"]:
+            os.close(out_r)
+            os.close(err_r)
+            raise RuntimeError(f"the fork server did not start the case: {reply!r}")
+        self.args, self.pid, self.returncode, self.cpu = request["argv"], int(reply[1]), None, None
+        self._server, self._chunks = server, {out_r: [], err_r: []}
+        self._threads = [threading.Thread(target=self._drain, args=(fd,), daemon=True) for fd in (out_r, err_r)]
+        self._ended = threading.Thread(target=self._wait_for_exit, daemon=True)
+        self._out_fd, self._err_fd = out_r, err_r
+        for t in (*self._threads, self._ended):
+            t.start()
+
+    def _drain(self, fd: int) -> None:
+        with open(fd, "rb", closefd=True) as f:
+            self._chunks[fd].append(f.read())
+
+    def _wait_for_exit(self) -> None:
+        reply = self._server.recv(256).decode().split()  # exit STATUS USER SYSTEM
+        self.cpu = float(reply[2]) + float(reply[3])
+        self.returncode = os.waitstatus_to_exitcode(int(reply[1]))
+
+    def poll(self):
+        return None if self._ended.is_alive() else self.returncode
+
+    def wait(self, timeout=None):
+        self._ended.join(timeout)
+        if self._ended.is_alive():
+            raise subprocess.TimeoutExpired(self.args, timeout)
+        return self.returncode
+
+    def send_signal(self, sig) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, sig)
+
+    def communicate(self, timeout=None):
+        deadline = None if timeout is None else time.monotonic() + timeout
+        for t in (*self._threads, self._ended):
+            t.join(None if deadline is None else max(0.0, deadline - time.monotonic()))
+            if t.is_alive():
+                raise subprocess.TimeoutExpired(self.args, timeout)
+        enc = locale.getpreferredencoding(False)
+        return tuple(io.TextIOWrapper(io.BytesIO(b"".join(self._chunks[fd])), encoding=enc, errors="replace").read()
+                     for fd in (self._out_fd, self._err_fd))
+
+
+@pytest.fixture(scope="session")
+def fork_server():
+    """The fork server of this test process (one per xdist worker); closed at the end."""
+    ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    server = subprocess.Popen([sys.executable, str(HERE / "robustness" / "zygote.py"), str(theirs.fileno())],
+                              pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}, start_new_session=True)
+    theirs.close()
+    try:
+        yield ours
+    finally:
+        ours.close()  # the server reads an empty message and exits
+        try:
+            server.wait(30)
+        except subprocess.TimeoutExpired:  # pragma: no cover
+            server.kill()
+            server.wait()
+
+
 # ------------------------------------------------------------------ running one case
 def _fill(text: str, work: Path, fmus: dict[str, Path]) -> str:
     text = text.replace("@D@", str(work / "d.yaml")).replace("@W@", str(work))
     return re.sub(r"@FMU_(\w+)@", lambda m: str(fmus[m.group(1)]), text)
 
 
-def _limits():
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
-
-
-def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path) -> subprocess.CompletedProcess:
+def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path, server: socket.socket) -> subprocess.CompletedProcess:
     tmp = work / "tmp"
     tmp.mkdir()
     for name, content in case.files.items():
@@ -119,10 +202,9 @@ def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path) -> subproc
     env = {**os.environ, "TMPDIR": str(tmp), "PYTHONDONTWRITEBYTECODE": "1", "COLUMNS": "100",
            "CRAWLERFEED_CC_CACHE": str(cc_cache), "CRAWLERFEED_ISOLATE_FMUS": "auto",
            **{k: _fill(v, work, fmus) for k, v in case.env.items()}}
-    argv = CLI + [_fill(a, work, fmus) for a in case.argv]
-    start, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            errors="replace", preexec_fn=_limits, start_new_session=True)
+    argv = [str(EXE)] + [_fill(a, work, fmus) for a in case.argv]
+    start = time.perf_counter()
+    proc = Forked(server, {"argv": argv, "cwd": str(work), "env": env, "address_space": MEMORY_LIMIT})
     try:
         if case.interrupt is not None:
             sig, cpu, delay = case.interrupt
@@ -140,9 +222,7 @@ def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path) -> subproc
         if proc.poll() is None:  # pragma: no cover - only after an error above
             os.killpg(proc.pid, 9)
     done = subprocess.CompletedProcess(argv, proc.returncode, out, err)
-    done.wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the case's process, reaped above
-    done.cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    done.wall, done.cpu = time.perf_counter() - start, proc.cpu
     return done
 
 
@@ -175,11 +255,11 @@ def _leftovers(work: Path) -> list[str]:
 
 
 @pytest.mark.parametrize("case", _all_cases())
-def test_bad_input(case, tmp_path, failing_fmus, cc_cache):
+def test_bad_input(case, tmp_path, failing_fmus, cc_cache, fork_server):
     work = tmp_path / "case"
     work.mkdir()
     try:
-        proc = run_case(case, work, failing_fmus, cc_cache)
+        proc = run_case(case, work, failing_fmus, cc_cache, fork_server)
         err = proc.stderr
         said = err.replace(str(work), "<case>")  # patterns must not match the case's own folder name
         assert proc.returncode >= 0, f"killed by signal {-proc.returncode}: {err[-2000:]}"

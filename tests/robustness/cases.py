@@ -445,13 +445,20 @@ connections: [force.y -> body.F]
 record: [body.x, body.v]
 """
     run = ["run", "@D@", "--quiet", "--json", "--out", "@W@/o.csv"]
+    # The signal comes once the case's process has used this much CPU (its start-up is past,
+    # whatever the load), then after the delay. The process is forked with numpy, scipy and
+    # PyYAML imported (test_robustness): its start-up up to the first step (crawlerfeed's
+    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.5 s is well
+    # into the run, thousands of rows of this small diagram. The hanging FMU's run spends
+    # its time waiting for the FMU's worker, not computing: 0.1 s of CPU is past the parent's
+    # start, and the 5 s delay lets the worker load the FMU and hang in its step.
     return [
-        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 3.0, 0.5),
+        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.5, 0.5),
              stderr=["interrupted"], finding=5, check=_interrupted),
-        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 3.0, 0.5),
+        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.5, 0.5),
              stderr=["terminated|interrupted"], finding=5, check=_interrupted),
         Case("sigterm_fmu_run_cleans_up", {"d.yaml": FMU_DIAGRAM.format(mode="HANG", extra=", timeout: 60 s")},
-             run, exit=143, interrupt=(signal.SIGTERM, 0.5, 5.0), stderr=["terminated|interrupted"], finding=5,
+             run, exit=143, interrupt=(signal.SIGTERM, 0.1, 5.0), stderr=["terminated|interrupted"], finding=5,
              timeout=30),
     ]
 
