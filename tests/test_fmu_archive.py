@@ -125,7 +125,10 @@ def test_extraction_enforces_the_byte_limit_while_writing_and_leaves_nothing(tmp
     before = set(os.listdir(fmu_archive.tempfile.gettempdir()))
     with pytest.raises(FMUFileError, match=r"extraction stopped: more than 0 MiB unpacked"):
         Extraction(path, "n", limit=100_000)
-    after = {n for n in os.listdir(fmu_archive.tempfile.gettempdir()) if n.startswith("crawlerfeed-fmu-n-")}
+    # this process's extractions only (the folder names carry the pid): other processes, an
+    # xdist worker beside this one among them, may extract a node 'n' meanwhile
+    ours = f"crawlerfeed-fmu-n-p{os.getpid()}-"
+    after = {n for n in os.listdir(fmu_archive.tempfile.gettempdir()) if n.startswith(ours)}
     assert after <= before
     ext = Extraction(path, "n")
     assert Path(ext.file("resources/big.bin")).stat().st_size == 300_000
