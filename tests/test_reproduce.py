@@ -12,22 +12,31 @@ from crawlerfeed.errors import UserError
 RIG = Path(__file__).parent / "data" / "rig" / "paper"
 
 
-def test_reproduce_writes_figures_and_reports(tmp_path):
+@pytest.fixture(scope="module")
+def full_rig(tmp_path_factory):
+    """The whole reduced rig reproduced once (both drives bisected, 2 workers): its folder and
+    what reproduce returned, for the tests of its files and of its critical speeds."""
+    out = tmp_path_factory.mktemp("reproduction")
     # rig: single creeps below ~36 mm/s, dual (lower stiction) lower
-    rep = reproduce(tmp_path, jobs=2, scenario_dir=RIG, signal="body.v",
+    rep = reproduce(out, jobs=2, scenario_dir=RIG, signal="body.v",
                     brackets={"single": (0.01, 0.08), "dual": (0.005, 0.06)}, tol=2e-3)
-    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    return out, rep
+
+
+def test_reproduce_writes_figures_and_reports(full_rig):
+    out, rep = full_rig
+    pngs = sorted(p.name for p in out.glob("*.png"))
     assert pngs == ["fig08.png", "fig10.png", "fig16.png", "fig20.png", "pair_fig10_fig16.png"]
-    assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
+    assert all((out / p).stat().st_size > 10_000 for p in pngs)
     # the time series of every figure beside it, a result table in SI
     from crawlerfeed.results import Result
 
     for p in pngs:
-        csv = Result.read_csv(tmp_path / p.replace(".png", ".csv"))
+        csv = Result.read_csv(out / p.replace(".png", ".csv"))
         assert len(csv.names) in (2, 3) and csv.time[-1] >= 11.9
-    fig10 = Result.read_csv(tmp_path / "fig10.csv")
+    fig10 = Result.read_csv(out / "fig10.csv")
     assert fig10["command.v_ref"][-1] == pytest.approx(0.06) and fig10["screw.v_table"][-1] == pytest.approx(0.06, rel=0.05)
-    data = json.loads((tmp_path / "report.json").read_text())
+    data = json.loads((out / "report.json").read_text())
     assert [r["id"] for r in data["results"]] == ["R1", "R2", "R3", "R4", "R5", "R6"]
     kinds = {r["id"]: r["kind"] for r in data["results"]}
     assert kinds["R1"] == kinds["R2"] == "fit (declared beforehand)"
@@ -46,10 +55,10 @@ def test_reproduce_writes_figures_and_reports(tmp_path):
     assert 34 < lo < hi < 39 and hi - lo <= 2 + 1e-9
     lo_d, hi_d = data["critical_speeds"]["dual"]["bracket_mm_s"]
     assert hi_d < lo  # lower stiction gap, lower critical speed
-    md = (tmp_path / "report.md").read_text()
+    md = (out / "report.md").read_text()
     assert "| R1 |" in md and "fit (declared beforehand)" in md and "prediction" in md
     assert "-0.0 %" not in md
-    assert not list(tmp_path.glob("*.part"))  # nothing half-written left behind
+    assert not list(out.glob("*.part"))  # nothing half-written left behind
     assert rep["figures"] and rep["wall_s"] > 0
 
 
@@ -72,16 +81,29 @@ def test_cli_reproduce_reduced_without_bisection(tmp_path, capsys):
     assert rc == 2 and "screw" in capsys.readouterr().err
 
 
-def test_readme_table_is_the_reports(tmp_path):
-    from crawlerfeed.paper.report import BEGIN, END, readme_table, render_readme_table
+@pytest.fixture(scope="module")
+def two_figures(tmp_path_factory):
+    """Figures 10 and 16 of the rig reproduced on 1 worker, writing a README's table, and on
+    3 workers: (the README, the folder and result of the 1-worker run, the 3-worker result)."""
+    from crawlerfeed.paper.report import BEGIN, END
 
+    tmp_path = tmp_path_factory.mktemp("two-figures")
     readme = tmp_path / "README.md"
     readme.write_text(f"# x\n\nbefore\n\n{BEGIN}\nold\n{END}\n\nafter\n")
-    rep = reproduce(tmp_path / "out", jobs=1, scenario_dir=RIG, signal="body.v", only=["10", "16"],
-                    brackets={"single": (0.01, 0.08), "dual": (0.005, 0.06)}, tol=8e-3, readme=readme)
+    kw = dict(scenario_dir=RIG, signal="body.v", only=["10", "16"], tol=4e-3,
+              brackets={"single": (0.01, 0.08), "dual": (0.005, 0.06)}, search={"sliding": False})
+    one = reproduce(tmp_path / "1", jobs=1, readme=readme, **kw)
+    three = reproduce(tmp_path / "3", jobs=3, **kw)
+    return readme, tmp_path / "1", one, three
+
+
+def test_readme_table_is_the_reports(two_figures):
+    from crawlerfeed.paper.report import readme_table, render_readme_table
+
+    readme, out, rep, _ = two_figures
     text = readme.read_text()
     assert text.startswith("# x\n\nbefore\n") and text.endswith("after\n") and "old" not in text
-    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    report = json.loads((out / "report.json").read_text())
     assert readme_table(text) == render_readme_table(report) == render_readme_table(rep)
     v = report["critical_speeds"]["single"]["critical_speed_mm_s"]
     assert f"{v:.3f} mm/s" in readme_table(text)
@@ -96,23 +118,21 @@ def test_repository_results_page_carries_a_generated_table():
     assert "V_cr single" in table and "V_cr dual" in table
 
 
-def test_reproduce_and_critical_speed_give_the_same_v_cr(tmp_path):
-    # one truth: reproduce bisects with critical-speed's own evaluator and criterion
+def test_reproduce_and_critical_speed_give_the_same_v_cr(full_rig):
+    # one truth: reproduce bisects with critical-speed's own evaluator and criterion (the
+    # single drive's bisection of the whole rig: the same bracket, tolerance and workers)
     from crawlerfeed.paper.critical_speed import critical_speed
 
-    rep = reproduce(tmp_path, jobs=2, scenario_dir=RIG, signal="body.v", only=["8"],
-                    brackets={"single": (0.01, 0.08)}, tol=2e-3)
+    _, rep = full_rig
     alone = critical_speed(str(RIG.parent / "single_drive.yaml"), 0.01, 0.08, 2e-3, signal="body.v", jobs=2)
     got = rep["critical_speeds"]["single"]
     assert got["critical_speed_mm_s"] == alone.critical_speed * 1e3
     assert got["bracket_mm_s"] == [alone.bracket[0] * 1e3, alone.bracket[1] * 1e3]
 
 
-def test_readme_table_does_not_depend_on_the_worker_count(tmp_path):
+def test_readme_table_does_not_depend_on_the_worker_count(two_figures):
     # `reproduce --readme` on a machine with another core count must write the same table
     from crawlerfeed.paper.report import render_readme_table
 
-    kw = dict(scenario_dir=RIG, signal="body.v", only=["10", "16"], tol=4e-3,
-              brackets={"single": (0.01, 0.08), "dual": (0.005, 0.06)}, search={"sliding": False})
-    tables = [render_readme_table(reproduce(tmp_path / str(j), jobs=j, **kw)) for j in (1, 3)]
-    assert tables[0] == tables[1]
+    _, _, one, three = two_figures
+    assert render_readme_table(one) == render_readme_table(three)
