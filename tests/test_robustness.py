@@ -4,8 +4,8 @@ Every case (tests/robustness/, see its cases.py) runs the console script's entry
 separate process of its own session, in a fresh folder outside the checkout with its own
 environment, TMPDIR and a bounded address space (2 GiB) and wall time. The process is forked
 from a server that has already imported numpy, scipy and PyYAML (tests/robustness/zygote.py:
-a case's process is still its own, and imports crawlerfeed afresh; only 0.3-0.5 s of
-interpreter start and library imports is shared). Each case must end with:
+a case's process is still its own, and imports crawlerfeed afresh; only the interpreter's
+start and the libraries' import, 0.15-0.4 s of CPU, are shared). Each case must end with:
 
 - the expected exit code (2 for a user mistake or an invalid diagram, 1 for a failed run,
   0 for inputs that are merely large, 130/143 for SIGINT/SIGTERM), never killed by a signal;

@@ -8,8 +8,8 @@ What a case proves is unchanged by this: each runs in its own process (its own s
 address-space limit, folder, environment, TMPDIR and file descriptors), which the test
 signals, times and waits for; its exit status is the process's, a crash is a signal, and
 what it leaves behind is checked after it has exited. Only the interpreter's start and the
-import of libraries that are not crawlerfeed's are shared (0.3-0.5 s a case; crawlerfeed
-itself is imported in each case afresh). The console script file itself is run by the
+import of libraries that are not crawlerfeed's are shared (0.15-0.4 s of CPU a case, half
+of a short one; crawlerfeed itself is imported in each case afresh). The console script file itself is run by the
 tests that start it (test_fmu_import, test_cli_fmu, test_cc_cache).
 
 Protocol (a SOCK_SEQPACKET pair): the test sends a JSON request with three file descriptors
@@ -71,11 +71,15 @@ def become(request: dict, fds: list[int]) -> None:
 
 
 def main() -> None:
+    import gc
     import importlib
 
     sock = socket.socket(fileno=int(sys.argv[1]))
     for name in PRELOAD:
         importlib.import_module(name)
+    # the libraries' objects out of the collector's sight: a case's collections would touch
+    # (and so copy) every page of them (0.45 -> 0.29 s of CPU for a short run, measured)
+    gc.freeze()
     request, fds = serve(sock)
     become(request, fds)
     from crawlerfeed.cli import entry_point
