@@ -230,6 +230,15 @@ def test_default_engine_follows_the_compiler(monkeypatch, tmp_path):
         default_engine.cache_clear()
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a running process [s] (Linux /proc; 0 when it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def test_ctrl_c_stops_a_compiled_run_between_chunks(tmp_path):
     f = tmp_path / "long.yaml"
     f.write_text((DATA / "stick_slip.yaml").read_text().replace("stop: 20 s", "stop: 100000 s")
@@ -239,7 +248,11 @@ def test_ctrl_c_stops_a_compiled_run_between_chunks(tmp_path):
     proc = subprocess.Popen([sys.executable, "-c", script, "run", str(f), "--engine", "compiled", "--quiet"],
                             stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"},
                             cwd=tmp_path)   # outside the checkout, whose crawlerfeed/ would shadow the install
-    time.sleep(4.0)
+    # signalled once it has used 1.5 s of CPU, its start-up (0.8 s, measured) past and the run
+    # in its compiled chunks, whatever the load: a fixed sleep waited 4 s on an idle machine
+    t0 = time.monotonic()
+    while proc.poll() is None and time.monotonic() - t0 < 60 and _cpu_seconds(proc.pid) < 1.5:
+        time.sleep(0.05)
     assert proc.poll() is None, proc.stderr.read()
     sent = time.perf_counter()
     proc.send_signal(signal.SIGINT)
