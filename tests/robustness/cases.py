@@ -8,7 +8,7 @@ Two sources:
   ``timeout``, ``max_stderr``, ``max_errors``); a line ending in ``#!`` is where the error
   must be located (``file:line:``); ``#: file: NAME`` starts a further file of the case.
 - the generated cases below: inputs that cannot be written as plain UTF-8 text (encodings,
-  10 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
+  2 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
   archives and FMUs that fail inside their binary (built from ``fmu/failing.c``), and
   interrupted runs.
 
@@ -165,18 +165,21 @@ def _interrupted(work: Path, proc) -> None:
 
 
 def _about_as_fast_as_libyaml(work: Path, proc) -> None:
-    """`check` of a 10 MB file within 3 times a bare libyaml load of it (+ 5 s to start):
-    a bound that holds on a slow, shared machine as well as on a fast one (the pure-Python
-    parser took 45-70 s, some 20 times libyaml's time)."""
+    """`check` of a 2 MB file within 3 times the CPU time of a bare libyaml load of it, plus
+    1 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
+    two sides unequally (the case and the bare load run at different moments), not their CPU
+    times. Measured (PyYAML 6, 2 MB): bare libyaml 1.2 s, check 2.4 s, the pure-Python
+    parser 4.9 s, i.e. check on it about 6 s against the bound's 4.5 s; the margins on both
+    sides are those the 10 MB file had against a wall-time bound with 5 s to start."""
     import time
 
     import yaml
 
     text = (work / "p.yaml").read_text()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    bare = time.perf_counter() - t0
-    assert proc.wall <= 3 * bare + 5.0, f"check took {proc.wall:.1f} s, a bare libyaml load {bare:.1f} s"
+    bare = time.process_time() - t0
+    assert proc.cpu <= 3 * bare + 1.0, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
 
 
 def encoding_cases() -> list[Case]:
@@ -201,13 +204,13 @@ def size_cases() -> list[Case]:
            "  body: {type: mass, parameter_sets: [s0], inputs: {F: 0 N}}", ""]
     entry = "    {name}: {{value: 1.5 kg, source: 'a measured mass, see the test bench notes'}}"
     params = ["parameter_sets:", "  s0: {m: 1 kg}", "  s1:"]
-    params += [entry.format(name=f"p{i}") for i in range(10_000_000 // len(entry))] + [""]
+    params += [entry.format(name=f"p{i}") for i in range(2_000_000 // len(entry))] + [""]
     return [
         Case("check_3000_node_chain", {"d.yaml": "\n".join(chain)}, exit=0, timeout=25, finding=4,
              stderr_not=["."]),
         Case("run_3000_outputs", {"d.yaml": "\n".join(chain)}, argv=["run", "@D@", "--quiet", "--json"],
              exit=0, timeout=40, finding=4),
-        Case("check_10_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
+        Case("check_2_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
              finding=6, check=_about_as_fast_as_libyaml),
     ]
 
@@ -442,13 +445,20 @@ connections: [force.y -> body.F]
 record: [body.x, body.v]
 """
     run = ["run", "@D@", "--quiet", "--json", "--out", "@W@/o.csv"]
+    # The signal comes once the case's process has used this much CPU (its start-up is past,
+    # whatever the load), then after the delay. The process is forked with numpy, scipy and
+    # PyYAML imported (test_robustness): its start-up up to the first step (crawlerfeed's
+    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.5 s is well
+    # into the run, thousands of rows of this small diagram. The hanging FMU's run spends
+    # its time waiting for the FMU's worker, not computing: 0.1 s of CPU is past the parent's
+    # start, and the 5 s delay lets the worker load the FMU and hang in its step.
     return [
-        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 3.0, 0.5),
+        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.5, 0.5),
              stderr=["interrupted"], finding=5, check=_interrupted),
-        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 3.0, 0.5),
+        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.5, 0.5),
              stderr=["terminated|interrupted"], finding=5, check=_interrupted),
         Case("sigterm_fmu_run_cleans_up", {"d.yaml": FMU_DIAGRAM.format(mode="HANG", extra=", timeout: 60 s")},
-             run, exit=143, interrupt=(signal.SIGTERM, 0.5, 5.0), stderr=["terminated|interrupted"], finding=5,
+             run, exit=143, interrupt=(signal.SIGTERM, 0.1, 5.0), stderr=["terminated|interrupted"], finding=5,
              timeout=30),
     ]
 
