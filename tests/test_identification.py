@@ -114,7 +114,7 @@ def test_readme_carries_the_stored_monte_carlo_table():
     # the front page's block is generated from the stored rows; it cannot drift from them
     from crawlerfeed.paper.report import readme_table
 
-    root = Path(idf.ROOT)
+    root = Path(__file__).resolve().parents[1]   # the checkout (idf.ROOT is the install's)
     block = readme_table((root / "README.md").read_text(encoding="utf-8"), unc.README_BEGIN, unc.README_END)
     assert block == unc.mc_summary(str(root / unc.MC_CSV))
     assert "samples" in block and "| dual below single |" in block

@@ -10,6 +10,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -153,7 +154,10 @@ print(h.hexdigest(), "scipy" in sys.modules)
 def _probe(memo_setting) -> list[str]:
     env = {**os.environ, "CRAWLERFEED_MEMO": str(memo_setting)}
     code = PROBE.format(path=str(ROOT / "scenarios" / "dual_drive.yaml"))
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    # outside the checkout: `python -c` puts the working directory first on sys.path, and the
+    # checkout's crawlerfeed/ (without blocks/, which an install places under it) would shadow the install
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300,
+                          cwd=tempfile.gettempdir())
     assert proc.returncode == 0, proc.stderr
     return proc.stdout.split()[-2:]
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,8 @@ def test_an_engine_command_imports_no_plugin_command():
             f"main(['check', {str(ROOT / 'scenarios' / 'single_drive.yaml')!r}])\n"
             "print(sorted(m for m in sys.modules if m.endswith(('cli_analysis', 'friction_study', 'cli_fmu', "
             "'cli_ssp', 'cli_sweep', 'identify', 'uncertainty', 'predict', 'linear.cli'))), scipy)\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                          cwd=tempfile.gettempdir())   # outside the checkout, whose crawlerfeed/ would shadow the install
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "[] False"
 
