@@ -257,6 +257,8 @@ def mc_summary(path: str) -> str:
              "|---|---|", f"| V_cr single [mm/s] | {qs} (2.5 ± 0.1 in {_pct(ins)}) |",
              f"| V_cr dual [mm/s] | {qd} (1.2 ± 0.1 in {_pct(ind)}) |"]
     lines += [f"| {k} | {_pct(v)} |" for k, v in st["conclusions"].items()]
+    lines += ["", f"A drive that does not creep down to 1.0 / 0.4 mm/s counts that speed as its V_cr "
+                  f"(single {st['smooth']['single']}, dual {st['smooth']['dual']} samples)."]
     return "\n".join(lines + ["", README_END]) + "\n"
 
 
