@@ -14,7 +14,12 @@ processor; a cheap FMU's step is a few µs. But a spin pays only when the other 
 the same time, on a processor of its own; on an oversubscribed machine spinning only burns
 the share of processor time the other side needs. So:
 
-- each side measures whether it gets a processor when it wants one: its thread's time spent
+- where no more threads are runnable than there are processors (/proc/loadavg's count, read
+  with each look at the delay; the two sides, spinning, count), both spin, up to
+  SPARE_SPIN_NS (waking a halted virtual processor took 40-70 µs), whatever the delay of the
+  last window said: on an idle machine a single preemption (a daemon, a timer) no longer
+  turns spinning off for up to BACKOFF_MAX windows;
+- otherwise each side measures whether it gets a processor when it wants one: its thread's time spent
   runnable but not running (/proc/thread-self/schedstat), over windows of WINDOW waits. It
   starts as on a crowded machine, for a first window of TRIAL waits; a window below CROWDED_NS per wait starts a trial of
   TRIAL waits with every wait spinning up to SPIN_MAX_NS (where processors are to spare,
@@ -56,7 +61,11 @@ import platform
 import threading
 import time
 
-SPIN_MAX_NS = 50_000  # the longest spin before sleeping on the futex
+SPIN_MAX_NS = 50_000  # the longest spin before sleeping on the futex (a crowded machine)
+# ... and with processors to spare: waking a sleeping side there costs 40-70 µs (a halted virtual
+# processor), so a pause of the other side's longer than a step (its collector, a flush) is spun through
+SPARE_SPIN_NS = 200_000
+_READS = range(8)  # reads of the cell per clock read while spinning (~0.04 µs each)
 SPIN_MIN_NS = 1_000
 PROBE, PROBE_NS = 16, 10_000  # every PROBE-th wait spins at least PROBE_NS, whatever the peer does
 # waits per look at the run-queue delay, and the delay per wait that means crowded: measured
@@ -108,7 +117,8 @@ class Channel:
         # acquired and released after a post: a full memory fence on x86 (see the docstring); one
         # per channel, made before the fork and used by its one caller, so that no fork can copy
         # it held by another thread
-        self._fence = threading.Lock()
+        fence = threading.Lock()
+        self._fence_in, self._fence_out = fence.acquire, fence.release  # bound once: 0.14 µs, `with` 0.26
         self._req_addr = ctypes.addressof(self.req)
         self._rep_addr = ctypes.addressof(self.rep)
         # the wake-up's arguments made once (a ctypes call converting them costs 0.6 µs more)
@@ -133,17 +143,20 @@ class Channel:
     def post(self, op: int, t: float, h: float, u) -> int:
         """Write a call and wake the worker; the request number to wait for."""
         self.op.value = op
-        self.th[0], self.th[1] = t, h
+        th = self.th
+        th[0] = t
+        th[1] = h
         if self.nu:
             self.u[:self.nu] = u
-        seq = self.req.value + 1
-        self._peer_slept = self.worker_sleeps.value  # before the post: a worker asleep has to be woken
-        self.req.value = seq
+        req, sleeps = self.req, self.worker_sleeps
+        seq = req.value + 1
+        self._peer_slept = sleeps.value  # before the post: a worker asleep has to be woken
+        req.value = seq
         if _LIBC is not None:
             if _SKIP_WAKE:
-                with self._fence:
-                    pass
-                if not self.worker_sleeps.value:
+                self._fence_in()
+                self._fence_out()
+                if not sleeps.value:
                     return seq
             _LIBC.syscall(*self._wake_req)
         return seq
@@ -160,13 +173,14 @@ class Channel:
 
     def reply(self, seq: int, status: int) -> None:
         self.status.value = status
-        self._peer_slept = self.caller_sleeps.value
+        sleeps = self.caller_sleeps
+        self._peer_slept = sleeps.value
         self.rep.value = seq
         if _LIBC is not None:
             if _SKIP_WAKE:
-                with self._fence:
-                    pass
-                if not self.caller_sleeps.value:
+                self._fence_in()
+                self._fence_out()
+                if not sleeps.value:
                     return
             _LIBC.syscall(*self._wake_rep)
 
@@ -186,7 +200,7 @@ class Channel:
         if count >= self._next_look:
             self._look(count)
         if not self.crowded:
-            at_once, probe, budget = False, True, SPIN_MAX_NS  # processors to spare: spin, whoever sleeps
+            at_once, probe, budget = False, True, SPARE_SPIN_NS  # processors to spare: spin, whoever sleeps
         else:
             probe = count % PROBE == 0
             at_once = self._peer_slept and not probe and self.peer_aware
@@ -196,11 +210,12 @@ class Channel:
             t0 = now()
             end = t0 + budget
             while now() < end:
-                v = cell.value
-                if (v != value) if differ else (v == value):
-                    waits[SPUN] += 1
-                    self.spin = min(SPIN_MAX_NS, max(spin, 2 * (now() - t0)))
-                    return True
+                for _ in _READS:  # a few reads per clock read: the answer seen sooner
+                    v = cell.value
+                    if (v != value) if differ else (v == value):
+                        waits[SPUN] += 1
+                        self.spin = min(SPIN_MAX_NS, max(spin, 2 * (now() - t0)))
+                        return True
             if not probe:
                 self.spin = max(SPIN_MIN_NS, spin // 4)
         waits[SLEPT_AT_ONCE if at_once else SLEPT] += 1
@@ -212,7 +227,10 @@ class Channel:
         self._next_look = count + (WINDOW if self._delay0 is not None else TRIAL)  # a short first window
         if delay is None:
             return  # not known (not Linux): the crowded policy, which never spins for nothing
-        if self._delay0 is not None:
+        running = _runnable()
+        if running is not None and running <= _NCPU:  # a processor for each runnable thread, both sides too
+            self.crowded, self._backoff = False, 1
+        elif self._delay0 is not None:
             n0, d0 = self._delay0
             low = (delay - d0) <= CROWDED_NS * (count - n0)
             if not self.crowded and not low:  # a spinning window waited for a processor
@@ -225,6 +243,21 @@ class Channel:
                 if self._countdown <= 0:  # a trial: a short first window
                     self.crowded, self._next_look = False, count + TRIAL
         self._delay0 = (count, delay)
+
+
+_NCPU = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _runnable() -> int | None:
+    """Threads runnable on the machine now, this one included (/proc/loadavg), or None."""
+    try:
+        fd = os.open("/proc/loadavg", os.O_RDONLY)
+        try:
+            return int(os.read(fd, 128).split()[3].split(b"/")[0])
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _runqueue_delay() -> int | None:

@@ -40,6 +40,7 @@ def test_every_call_is_answered_with_its_own_values(crowded, spin, monkeypatch):
     monkeypatch.setattr(sc.Channel, "_look", lambda self, count: setattr(self, "crowded", crowded))
     if spin == "never":  # every wait goes to sleep: each post must wake the other side
         monkeypatch.setattr(sc, "SPIN_MAX_NS", 0)
+        monkeypatch.setattr(sc, "SPARE_SPIN_NS", 0)
         monkeypatch.setattr(sc, "SPIN_MIN_NS", 0)
         monkeypatch.setattr(sc, "PROBE_NS", 0)
     ch = sc.Channel()
@@ -82,6 +83,7 @@ def test_spinning_is_tried_where_waits_get_a_processor_and_backs_off_where_not(m
         ch._look(ch._count)
 
     monkeypatch.setattr(sc, "_runqueue_delay", lambda: total[0])
+    monkeypatch.setattr(sc, "_runnable", lambda: sc._NCPU + 1)  # more runnable threads than processors
     assert ch.crowded  # at the start: as on a crowded machine
     look(0)
     look(sc.CROWDED_NS / 2)  # a window without waiting for a processor: a trial
@@ -95,6 +97,31 @@ def test_spinning_is_tried_where_waits_get_a_processor_and_backs_off_where_not(m
     look(0)  # the trial holds: spinning goes on
     look(0)
     assert not ch.crowded and ch._backoff == 1
+
+
+def test_a_processor_for_every_runnable_thread_means_spinning_whatever_the_delay(monkeypatch):
+    """No more runnable threads than processors (the two sides included): spin, even after a
+    window that waited for a processor (a passing hiccup); more: back to the delay's verdict."""
+    ch = sc.Channel()
+    total, running = [0], [sc._NCPU]
+    monkeypatch.setattr(sc, "_runqueue_delay", lambda: total[0])
+    monkeypatch.setattr(sc, "_runnable", lambda: running[0])
+    ch._count = 1
+    ch._look(1)
+    assert not ch.crowded  # at once, not after a first window
+    total[0] += 100 * sc.CROWDED_NS * sc.TRIAL
+    ch._count = ch._next_look
+    ch._look(ch._count)
+    assert not ch.crowded and ch._backoff == 1
+    running[0] = sc._NCPU + 1
+    total[0] += 100 * sc.CROWDED_NS * sc.WINDOW
+    ch._count = ch._next_look
+    ch._look(ch._count)
+    assert ch.crowded and ch._backoff == 2
+
+
+def test_the_runnable_count_is_read():
+    assert sc._runnable() >= 1  # this thread, running, counts (/proc/loadavg, Linux)
 
 
 def test_a_wait_with_no_answer_times_out():
