@@ -81,7 +81,7 @@ def _serve(conn, chan: Channel, factory: Callable[..., Block], args: Sequence, k
     conn.send_bytes(OK + pickle.dumps(decl))
     states: dict[int, Any] = {}
     u, y, cu, cy, th = block.u, block.y, chan.u, chan.y, chan.th
-    ops = {STEP: block.do_step, OUTPUTS: block.compute_outputs, INIT: block.initialize}
+    ops = {OUTPUTS: block.compute_outputs, INIT: block.initialize}
     while True:
         seq = chan.next_request(last, 1.0)
         if seq is None:
@@ -91,11 +91,12 @@ def _serve(conn, chan: Channel, factory: Callable[..., Block], args: Sequence, k
         last = seq
         op = chan.op.value
         try:
-            if op in ops:
+            if op == STEP:  # the call of every communication step first
                 u[:] = cu[:nu]
-                if op == STEP:
-                    block.do_step(th[0], th[1])
-                elif op == INIT and th[1] > 0.0 and hasattr(block, "run_span"):
+                block.do_step(th[0], th[1])
+            elif op in ops:
+                u[:] = cu[:nu]
+                if op == INIT and th[1] > 0.0 and hasattr(block, "run_span"):
                     block.run_span(th[0], th[0] + th[1])  # (t0, the run's span)
                     block.initialize(th[0])
                 else:
