@@ -13,7 +13,11 @@ per-round ratios with their spread. The load average is printed before and after
 FMU) with the waiting side spinning only, sleeping on the futex only, and as shipped
 (brief adaptive spin, then the futex); how the master's waits ended (answered during the
 spin, or after sleeping); and the CPU time per step of the master and of the worker, user
-and kernel, beside the wall time (the rest is time spent waiting for a processor).
+and kernel, beside the wall time (the rest is time spent waiting for a processor), and the
+part of the master's CPU spent by its other threads. One of those can take the worker's
+processor: OpenBLAS's pool, which a fork shuts down and the next change of its thread count
+(the loader's one-thread section, crawlerfeed/blas.py) starts again, spins some 0.1 s of CPU
+before it sleeps; `OPENBLAS_NUM_THREADS=1` runs without it.
 
     python benchmarks/bench_isolation.py [--steps N] [--pairs P] [--profile]
 """
@@ -27,6 +31,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -105,9 +110,9 @@ def _null_round_trips(n: int, spin_ns: int | None) -> tuple[float, float, list[i
     master's waits. spin_ns None: as shipped; else a fixed spin of spin_ns on every wait."""
     from crawlerfeed.fmus import shm_channel as sc
 
-    saved = sc.SPIN_MAX_NS, sc.SPIN_MIN_NS, sc.PROBE_NS, sc.Channel.peer_aware
+    saved = sc.SPIN_MAX_NS, sc.SPARE_SPIN_NS, sc.SPIN_MIN_NS, sc.PROBE_NS, sc.Channel.peer_aware
     if spin_ns is not None:
-        sc.SPIN_MAX_NS = sc.SPIN_MIN_NS = sc.PROBE_NS = spin_ns
+        sc.SPIN_MAX_NS = sc.SPARE_SPIN_NS = sc.SPIN_MIN_NS = sc.PROBE_NS = spin_ns
         sc.Channel.peer_aware = False
     try:
         ch = sc.Channel()
@@ -140,7 +145,7 @@ def _null_round_trips(n: int, spin_ns: int | None) -> tuple[float, float, list[i
         os.waitpid(pid, 0)
         return statistics.median(times) / 1e3, mean, list(ch.waits)
     finally:
-        sc.SPIN_MAX_NS, sc.SPIN_MIN_NS, sc.PROBE_NS, sc.Channel.peer_aware = saved
+        sc.SPIN_MAX_NS, sc.SPARE_SPIN_NS, sc.SPIN_MIN_NS, sc.PROBE_NS, sc.Channel.peer_aware = saved
 
 
 def _waits(w: list[int]) -> str:
@@ -152,6 +157,20 @@ def _proc_cpu(pid: int) -> tuple[float, float]:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     tick = os.sysconf("SC_CLK_TCK")
     return int(fields[11]) / tick, int(fields[12]) / tick
+
+
+def _other_threads_cpu() -> float:
+    """CPU seconds of this process's threads but the calling one (BLAS pools, the output drains)."""
+    me, total = str(threading.get_native_id()), 0.0
+    tick = os.sysconf("SC_CLK_TCK")
+    for tid in os.listdir("/proc/self/task"):
+        if tid != me:
+            try:
+                fields = Path(f"/proc/self/task/{tid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
 
 
 def profile(path: Path, steps: int) -> None:
@@ -167,14 +186,15 @@ def profile(path: Path, steps: int) -> None:
         block = d.nodes["f"].block
         pid = block._proc.pid
         me = resource.getrusage(resource.RUSAGE_SELF)
-        seen[when] = (time.perf_counter(), me.ru_utime, me.ru_stime, *_proc_cpu(pid), list(block._chan.waits))
+        seen[when] = (time.perf_counter(), me.ru_utime, me.ru_stime, *_proc_cpu(pid), _other_threads_cpu(),
+                      list(block._chan.waits))
 
     wall_step = run_diagram(path, steps, probe)
     b, a = seen["before"], seen["after"]
-    per = [(a[i] - b[i]) / steps * 1e6 for i in range(5)]
-    waits = _waits([x - y for x, y in zip(a[5], b[5])])
+    per = [(a[i] - b[i]) / steps * 1e6 for i in range(6)]
+    waits = _waits([x - y for x, y in zip(a[6], b[6])])
     print(f"  isolated FMU step: wall {wall_step * 1e6:.2f} us; CPU per step: master {per[1]:.2f} user + "
-          f"{per[2]:.2f} kernel, worker {per[3]:.2f} user + {per[4]:.2f} kernel (clock ticks: +-{1e6 / steps / 100:.2f}); "
+          f"{per[2]:.2f} kernel (of which its other threads {per[5]:.2f}), worker {per[3]:.2f} user + {per[4]:.2f} kernel (clock ticks: +-{1e6 / steps / 100:.2f}); "
           f"master's waits: {waits}")
 
 
