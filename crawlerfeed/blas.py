@@ -11,16 +11,32 @@ at a load of 12 on 2 cores, 0.03 s with one (benchmarks/bench_startup.py).
 
 The controller (threadpoolctl's scan of the loaded libraries) is built once per process;
 libraries loaded later (scipy's own OpenBLAS) are found by a new scan when they appear.
+
+A process forked inside the block (an isolated FMU's worker, a forked pool) leaves the limit
+at one thread after it: OpenBLAS stops its thread pool at a fork, and restoring the threads
+starts it again, whose threads then spin about 0.1 s on the cores the child needs (an
+isolated FMU's step 1.90x fmpy's with the restore, 1.19x without: benchmarks/bench_isolation.py).
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from contextlib import contextmanager
 from typing import Iterator
 
 _controller = None
 _seen: frozenset = frozenset()
+_forks = 0   # processes forked from this one
+
+
+def _count_fork() -> None:
+    global _forks
+    _forks += 1
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(before=_count_fork)
 
 
 def _blas_controller():
@@ -37,7 +53,12 @@ def _blas_controller():
 
 @contextmanager
 def one_thread() -> Iterator[None]:
-    """BLAS limited to one thread inside the block (the previous limits restored after);
-    nested uses are free."""
-    with _blas_controller().limit(limits=1, user_api="blas"):
+    """BLAS limited to one thread inside the block (the previous limits restored after, unless
+    a process was forked inside it: see the module's docstring); nested uses are free."""
+    limiter = _blas_controller().limit(limits=1, user_api="blas")
+    forks = _forks
+    try:
         yield
+    finally:
+        if _forks == forks:
+            limiter.restore_original_limits()
