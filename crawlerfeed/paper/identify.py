@@ -52,9 +52,15 @@ STAGES = {s: PLANS[PLAN][s] for s in (1, 2)}
 IMPROVE, SEED = 1e-3, 17
 
 
+def plan_file(kind: str, plan: int = PLAN) -> str:
+    """A plan's file beside its declaration: docs/plans/identification-PLAN-KIND (KIND e.g.
+    result.json, trace.csv, mc.csv), relative to the checkout."""
+    return f"docs/plans/identification-{plan}-{kind}"
+
+
 def paths(plan: int) -> tuple[str, str]:
     """(objective trace CSV, result JSON) of a plan."""
-    return f"docs/plans/identification-{plan}-trace.csv", f"docs/plans/identification-{plan}-result.json"
+    return plan_file("trace.csv", plan), plan_file("result.json", plan)
 
 
 def creep_residual(run: Mapping) -> float:
@@ -304,7 +310,7 @@ def identify(stages=(1, 2), jobs: int | None = None, scheduler: str | None = Non
 
 
 def register(sub) -> None:
-    p = sub.add_parser("identify", help="run a declared identification (docs/plans/identification-4.md by default)",
+    p = sub.add_parser("identify", help=f"run a declared identification (docs/plans/identification-{PLAN}.md by default)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--plan", type=int, choices=sorted(PLANS), default=PLAN, help=f"the declaration (default {PLAN})")
     p.add_argument("--stage", choices=("1", "2", "both"), default="both")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .identify import DUAL, SINGLE
+from .identify import DUAL, SINGLE, plan_file
 
 STOP, DT, AFTER, PERIOD = 12.0, 1e-3, 3.0, 4.0
 OVERSHOOT = 0.05
@@ -53,7 +53,7 @@ def _rms_after(t, x, V):
     return float(np.sqrt(np.mean(x[m] ** 2)) / V)
 
 
-def predict(jobs=None, scheduler=None, out="docs/plans/identification-4-predictions.json", log=print) -> dict:
+def predict(jobs=None, scheduler=None, out=plan_file("predictions.json"), log=print) -> dict:
     from ..executors import make_executor
     from .creep import constant_feed_arrays, sine_feed_arrays
 
@@ -117,5 +117,5 @@ def register(sub) -> None:
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--jobs", type=int, default=None)
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
-    p.add_argument("--out", default="docs/plans/identification-4-predictions.json")
+    p.add_argument("--out", default=plan_file("predictions.json"))
     p.set_defaults(func=lambda a: predict(a.jobs, a.scheduler, a.out) and 0)

@@ -25,11 +25,11 @@ from typing import Mapping
 
 import numpy as np
 
-from .identify import DUAL, FIXED, MECHANISM_HZ, SINGLE, STAGES, evaluate
+from .identify import DUAL, FIXED, MECHANISM_HZ, SINGLE, STAGES, evaluate, plan_file
 from .signals import FEED_SPEED
 
-RESULT = "docs/plans/identification-4-result.json"  # the project's set
-MC_CSV = "docs/plans/identification-4-mc.csv"
+RESULT = plan_file("result.json")  # the project's set: the current declaration's
+MC_CSV = plan_file("mc.csv")
 SAMPLED = {  # tag-A parameters and their ranges (plan §6), log-uniform
     "sigma0_A": (1e6, 1e7), "sigma0_B": (1e6, 1e7), "zeta": (0.01, 0.05), "c_n": (2.2e3, 1.1e4),
     "sigma1_A": (1e3, 1e4), "sigma1_B": (1e3, 1e4), "sigma2_A": (100.0, 400.0), "sigma2_B": (50.0, 200.0),
@@ -270,7 +270,7 @@ def stored_table(path: str | Path | None = None) -> str | None:
     return mc_table(str(path)) if path.is_file() else None
 
 
-def profiles(jobs=None, scheduler=None, out="docs/plans/identification-4-profiles.csv", log=print) -> None:
+def profiles(jobs=None, scheduler=None, out=plan_file("profiles.csv"), log=print) -> None:
     """J of each unknown over 7 log-spaced values across its bounds, the others identified."""
     from ..executors import make_executor
 
@@ -316,7 +316,7 @@ def _outputs(theta: Mapping[str, float]) -> list[float]:
     return y
 
 
-def sensitivity(jobs=None, scheduler=None, out="docs/plans/identification-4-sensitivity.json", log=print) -> dict:
+def sensitivity(jobs=None, scheduler=None, out=plan_file("sensitivity.json"), log=print) -> dict:
     """S_ij = ∂ ln y_i/∂ ln θ_j (central, ±10 %), its singular values and condition number."""
     from ..executors import make_executor
 
