@@ -39,9 +39,9 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(before=_count_fork)
 
 
-def _blas_controller():
-    """threadpoolctl's controller, scanned again only when a new BLAS may have been loaded
-    (scipy.linalg imported since the last scan)."""
+def controller():
+    """This process's threadpoolctl controller, scanned again only when a new BLAS may have
+    been loaded (numpy or scipy.linalg imported since the last scan; a scan costs 2-5 ms)."""
     global _controller, _seen
     from threadpoolctl import ThreadpoolController
 
@@ -55,7 +55,7 @@ def _blas_controller():
 def one_thread() -> Iterator[None]:
     """BLAS limited to one thread inside the block (the previous limits restored after, unless
     a process was forked inside it: see the module's docstring); nested uses are free."""
-    limiter = _blas_controller().limit(limits=1, user_api="blas")
+    limiter = controller().limit(limits=1, user_api="blas")
     forks = _forks
     try:
         yield

@@ -23,28 +23,12 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from .errors import UserError
 
 
-_controller = None
-_seen: frozenset = frozenset()
-
-
-def _thread_pools():
-    """threadpoolctl's controller of this process, built once (its scan of the loaded
-    libraries cost 2-5 ms a task) and again only when numpy or scipy.linalg, which bring their
-    own BLAS, were imported since."""
-    global _controller, _seen
-    import sys
-
-    from threadpoolctl import ThreadpoolController
-
-    key = frozenset(m for m in ("numpy", "scipy.linalg") if m in sys.modules)
-    if _controller is None or key != _seen:
-        _controller, _seen = ThreadpoolController(), key
-    return _controller
-
-
 def single_threaded(fn, args, kwargs):
-    """fn(*args, **kwargs) with one BLAS/OpenMP thread (top-level: it travels to the workers)."""
-    with _thread_pools().limit(limits=1):
+    """fn(*args, **kwargs) with one BLAS/OpenMP thread (top-level: it travels to the workers;
+    the process's controller is crawlerfeed.blas's, scanned once, not a task)."""
+    from .blas import controller
+
+    with controller().limit(limits=1):
         return fn(*args, **kwargs)
 
 
