@@ -20,25 +20,33 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-import numpy as np
+
+def basis(nodes: tuple[float, ...], j: int, x: float) -> float:
+    """The Lagrange basis polynomial of node j at x: prod_{i != j} (x - s_i) / (s_j - s_i),
+    in the order of the nodes (the C engine's cf_explicit.c evaluates it the same way)."""
+    v = 1.0
+    for i, si in enumerate(nodes):
+        if i != j:
+            v *= (x - si) / (nodes[j] - si)
+    return v
 
 
 @lru_cache(maxsize=4096)
 def weights(nodes: tuple[float, ...], a: float, b: float) -> tuple[float, ...]:
     """w_j with sum w_j y_j = mean over [a, b] (value at a when a == b) of the polynomial
-    interpolating (nodes_j, y_j)."""
-    result = []
-    for j, sj in enumerate(nodes):
-        basis = np.poly1d([1.0])
-        for i, si in enumerate(nodes):
-            if i != j:
-                basis = basis * np.poly1d([1.0, -si]) / (sj - si)
-        if b == a:
-            result.append(float(basis(a)))
-        else:
-            P = basis.integ()
-            result.append(float((P(b) - P(a)) / (b - a)))
-    return tuple(result)
+    interpolating (nodes_j, y_j), at most 3 nodes (degree <= 2).
+
+    The mean of a basis polynomial of degree <= 3 over [a, b] is Simpson's rule, exactly:
+    (L(a) + 4 L((a + b) / 2) + L(b)) / 6; a closed form with one order of operations, so that
+    the compiled engine's explicit coupling (fmus/c/cf_explicit.c) gets the same weights to
+    the bit."""
+    if len(nodes) > 3:
+        raise ValueError(f"extrapolation through {len(nodes)} values: at most 3 (order 2)")
+    if b == a:
+        return tuple(basis(nodes, j, a) for j in range(len(nodes)))
+    m = 0.5 * (a + b)
+    return tuple((basis(nodes, j, a) + 4.0 * basis(nodes, j, m) + basis(nodes, j, b)) / 6.0
+                 for j in range(len(nodes)))
 
 
 class History:
