@@ -45,7 +45,7 @@ from .c_models import C_DIR, C_MODELS, MODELS_DIR, ExportError, model_headers, p
 from .model_description import CNode, FmuSpec, FmuVar
 
 ENGINE_SOURCES = ("cf_engine.c", "cf_linalg.c")   # cf_engine.c includes cf_core.c
-ENGINE_FILES = ENGINE_SOURCES + ("cf_core.c", "cf_core.h", "cf_model.h", "cf_linalg.h", "cf_names.h")
+ENGINE_FILES = ENGINE_SOURCES + ("cf_core.c", "cf_explicit.c", "cf_core.h", "cf_model.h", "cf_linalg.h", "cf_names.h")
 OK, NON_FINITE, FAILED = 0, 1, 2                  # cfe_run / cfe_exchange status
 INIT, STEP, OUTPUTS = 0, 1, 2                     # cfe_exchange actions
 CHUNK = 20000                                     # steps per C call of a whole run
@@ -184,6 +184,9 @@ _SIGNATURES = {
     "cfe_run": (ctypes.c_long, [_P, ctypes.c_long, ctypes.c_long, ctypes.c_long, _D, _D, _I, _P, _P, _P, _P,
                                 _P, _P]),
     "cfe_exchange": (_I, [_P, _I, _D, _D, _I, _P, _P, _P, _I, _P, _P, _P, _P]),
+    "cfx_new": (_P, [_P, _I] + [_P] * 8), "cfx_free": (None, [_P]), "cfx_start": (None, [_P]),
+    "cfx_run": (ctypes.c_long, [_P, ctypes.c_long, ctypes.c_long, ctypes.c_long, _D, _D, _I, _P, _P, _P, _P,
+                                _P, _P]),
 }
 
 
@@ -290,13 +293,17 @@ class CompiledWhole(Strategy):
         self.inst.lib.cfe_read(self.inst.ptr, *self.ports, values.ctypes.data)
         return values[:self.ports[0]].tolist()
 
+    def _run(self, *args) -> int:
+        """The C loop of one chunk (cfe_run's arguments after the instance)."""
+        return self.inst.lib.cfe_run(self.inst.ptr, *args)
+
     def advance(self, k, kend, rec):
         exp, inst = self.exp, self.inst
         buf = np.empty(((kend - k) // exp.record_every + 1, self.ports[0] + 1))
         nrows, status = ctypes.c_long(0), ctypes.c_int(OK)
         w = wall()
-        k = inst.lib.cfe_run(inst.ptr, k, kend, exp.record_every, exp.start, exp.step, *self.ports,
-                             buf.ctypes.data, ctypes.byref(nrows), ctypes.byref(status))
+        k = self._run(k, kend, exp.record_every, exp.start, exp.step, *self.ports,
+                      buf.ctypes.data, ctypes.byref(nrows), ctypes.byref(status))
         self.loop_s += wall() - w
         rec(buf[:nrows.value])
         if status.value == NON_FINITE:

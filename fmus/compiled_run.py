@@ -1,6 +1,7 @@
 """The compiled engine's entry (the ``compiled`` entry of crawlerfeed.engines): the whole
 diagram in C when every node is native (compiled_engine.CompiledWhole, a strategy of the run
-kernel), else compiled parts beside the other nodes in the Python master (compiled_parts.py).
+kernel), else compiled parts beside the other nodes in the Python master (compiled_parts.py);
+the explicit coupling (extrapolation, node steps) in C (compiled_explicit.CompiledExplicit).
 Either way the run kernel (crawlerfeed.run) owns the loop's contract."""
 
 from __future__ import annotations
@@ -8,15 +9,18 @@ from __future__ import annotations
 from crawlerfeed.blas import one_thread
 from crawlerfeed.diagram import prepare
 from crawlerfeed.diagram.coupling import coupling_of
-from crawlerfeed.run import run
+from crawlerfeed.run import run, strategies
 
 from .compiled_engine import CHUNK, CompiledWhole, available, native_node
+from .compiled_explicit import CompiledExplicit
 from .compiled_parts import simulate_parts, split
 
 
 def simulate(model, stop=None, step=None, master=None, output_interval=None, progress=False, chunk=CHUNK,
-             record=None):
-    """Run the diagram (Spec or Diagram) with the compiled engine.
+             record=None, coupling=None):
+    """Run the diagram (Spec or Diagram) with the compiled engine, with its coupling options
+    (and `coupling`'s changes): the plain coupling as the C master (whole or in parts), the
+    explicit one in C (compiled_explicit.py, every node native).
 
     With one BLAS thread: the blocks' setup (eigenproblems, step tables) is on small matrices,
     where OpenBLAS's worker threads cost more than they give, and after a call they spin
@@ -27,10 +31,13 @@ def simulate(model, stop=None, step=None, master=None, output_interval=None, pro
     with one_thread():
         diagram, record, exp = prepare(model, record, stop=stop, step=step, master=master,
                                        output_interval=output_interval)
+        c = coupling_of(diagram, coupling)
+        if strategies.choose(c, exp.step) == "explicit":
+            return run(CompiledExplicit(diagram, exp, record, c), progress, chunk)
         groups = split(diagram, exp.step)
         if len(groups) == 1 and groups[0][1] is not None:
             names, cnodes = groups[0]
-            return run(CompiledWhole(diagram, exp, record, coupling_of(diagram), names, cnodes), progress, chunk)
+            return run(CompiledWhole(diagram, exp, record, c, names, cnodes), progress, chunk)
         return simulate_parts(diagram, groups, record, exp, progress)
 
 
@@ -52,6 +59,7 @@ class _Engine:
     in C (native), and the C writer of result tables (write_table)."""
 
     name = "compiled"
+    strategies = ("plain", "explicit")   # the couplings it runs (crawlerfeed.run.strategies)
     available = staticmethod(available)
     simulate = staticmethod(simulate)
     write_table = staticmethod(write_table)

@@ -60,10 +60,26 @@ def choose(model, engine: str | None = None, coupling=None, step: float | None =
         raise UserError(f"engine {name}: {problem}")
     c = coupling_of(model, coupling)
     strategy = strategies.choose(c, step if step is not None else model.experiment.step)
-    if name != "python" and strategy != "plain":
-        raise UserError(f"engine {name}: it runs the plain coupling only, the diagram asks for coupling "
-                        f"{c.algorithm!r} (extrapolation, node steps, bonds or step control); use the python engine")
+    if name != "python":
+        problem = strategy_problem(name, strategy, c)
+        if problem:
+            raise UserError(f"engine {name}: {problem}; use the python engine")
     return Choice(name, strategy, c)
+
+
+def strategy_problem(name: str, strategy: str, c) -> str | None:
+    """None when engine `name` runs `strategy` with the coupling options `c`, else why not:
+    an engine lists the strategies it runs (``strategies``, default plain only); power bonds'
+    energy columns are the Python strategies' alone."""
+    runs = getattr(plugins.get(plugins.ENGINES, name), "strategies", ("plain",))
+    if strategy not in runs:
+        what = {"adaptive": f"step control {c.step_control!r}", "iterative": "coupling 'iterative'"}.get(
+            strategy, f"the {strategy} coupling (extrapolation or node steps)")
+        return f"it runs the {' and '.join(runs)} couplings, not {what}"
+    if c.bonds:
+        return (f"power bonds ({', '.join(b.name for b in c.bonds)}) record their energy columns on the "
+                f"python engine only")
+    return None
 
 
 def simulate(model, stop=None, step=None, master=None, output_interval=None, progress: bool = False,
@@ -78,7 +94,7 @@ def simulate(model, stop=None, step=None, master=None, output_interval=None, pro
         else:
             result = plugins.get(plugins.ENGINES, choice.engine).simulate(
                 model, stop=stop, step=step, master=master, output_interval=output_interval, progress=progress,
-                record=record)
+                record=record, coupling=choice.coupling)
     except SimulationError as exc:
         exc.result.meta["engine"] = choice.engine
         raise

@@ -143,3 +143,6 @@ CFE_API int cfe_exchange(cf_instance *c, int what, double t, double h,
     read_ports(c, nout, out_node, out_kind, out_index, out_values);
     return st;
 }
+
+/* the explicit coupling (extrapolated inputs, node rates) as a second strategy of the engine */
+#include "cf_explicit.c"
