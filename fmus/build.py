@@ -13,6 +13,7 @@ import hashlib
 import math
 import os
 import platform
+import re
 import shutil
 import subprocess
 import zipfile
@@ -183,13 +184,30 @@ def _cache_dir() -> Path | None:
     return cc_cache.cache_dir()
 
 
+_INCLUDE = re.compile(rb'^[ \t]*#[ \t]*include[ \t]*"([^"]+)"', re.M)
+
+
+def _included_sources(src_dir: Path, c_file: str) -> set[str]:
+    """The files beside `c_file` other than headers that it includes (#include "x.c"), and
+    those they include: cf_engine.c includes cf_core.c and cf_explicit.c."""
+    found, todo = set(), [c_file]
+    while todo:
+        for name in _INCLUDE.findall((src_dir / todo.pop()).read_bytes()):
+            name = name.decode()
+            if not name.endswith(".h") and name not in found and (src_dir / name).is_file():
+                found.add(name)
+                todo.append(name)
+    return found
+
+
 def _object_key(cc: str, src_dir: Path, c_file: str) -> str:
-    """Compiler, flags, the source and every header beside it: any change gives a new key."""
+    """Compiler, flags, the source, every header beside it and every other file it includes:
+    any change gives a new key."""
     h = hashlib.sha256()
     h.update(_compiler_id(cc).encode())
     h.update(" ".join(_CFLAGS).encode())
     h.update(c_file.encode() + b"\0" + (src_dir / c_file).read_bytes())
-    for hdr in sorted(p.name for p in src_dir.glob("*.h")):
+    for hdr in sorted({p.name for p in src_dir.glob("*.h")} | _included_sources(src_dir, c_file)):
         h.update(b"\0" + hdr.encode() + b"\0" + (src_dir / hdr).read_bytes())
     return h.hexdigest()
 

@@ -98,7 +98,7 @@ def test_adaptive_refuses_extrapolation_and_the_compiled_engine(damped):
         simulate(d, coupling={"step_control": "error", "extrapolation": 1})
     from crawlerfeed.compiled import simulate as run
 
-    with pytest.raises(UserError, match="plain coupling only"):
+    with pytest.raises(UserError, match="not step control .error.; use the python engine"):
         run(d, engine="compiled", coupling={"step_control": "error"})
 
 

@@ -52,11 +52,12 @@ def _both(model, **kw):
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_every_shipped_diagram_agrees_to_rounding(path):
     spec = load_spec(path, experiment={"stop": 0.1})
-    if not spec.coupling.is_plain(spec.experiment.step):     # iterative or multi-rate: python only
-        with pytest.raises(UserError, match="runs the plain coupling only"):
+    c = spec.coupling
+    if c.algorithm != "plain" or c.step_control != "none" or c.bonds:   # iterative, adaptive, bonds: python only
+        with pytest.raises(UserError, match="; use the python engine"):
             simulate(spec, engine="compiled")
         return
-    py, c = _both(spec)
+    py, c = _both(spec)   # plain, or explicit (extrapolation, node steps: tests/test_compiled_coupling.py)
     assert c.meta["engine"] == "compiled" and py.meta["engine"] == "python"
     np.testing.assert_array_equal(c.time, py.time)
     assert c.names == py.names and c.units == py.units
