@@ -146,3 +146,24 @@ def test_a_node_without_a_c_form_is_refused_by_name(monkeypatch):
     monkeypatch.setattr(ce, "native_node", lambda node, step: None if node.name == "friction" else real(node, step))
     with pytest.raises(UserError, match="node 'friction' is type 'lugre', without a C model here; use the python"):
         simulate(load_spec(RIG, experiment={"stop": 0.01}), engine="compiled", coupling={"extrapolation": 1})
+
+
+def test_a_change_to_an_included_c_file_rebuilds_the_engine_object(tmp_path):
+    # cf_engine.c includes cf_core.c and cf_explicit.c: the object cache's key must see them
+    # (it saw the headers only, and reused a stale engine after cf_explicit.c changed)
+    import shutil
+
+    from crawlerfeed.fmus.build import _object_key
+    from crawlerfeed.fmus.c_models import C_DIR
+    from crawlerfeed.fmus.compiled_engine import ENGINE_FILES
+
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in ENGINE_FILES:
+        shutil.copyfile(C_DIR / f, src / f)
+    before = _object_key("cc", src, "cf_engine.c")
+    for f in ("cf_explicit.c", "cf_core.c"):
+        (src / f).write_text((src / f).read_text() + "\n/* changed */\n")
+        after = _object_key("cc", src, "cf_engine.c")
+        assert after != before, f
+        before = after

@@ -25,10 +25,15 @@
 
 #define CFX_DEPTH 3   /* values kept per node: order 2 needs three */
 
+typedef struct {                   /* the weights of the last offsets and length asked for */
+    int nkey;
+    long key[CFX_DEPTH + 1];
+    double w[CFX_DEPTH];
+} cfx_memo;
+
 typedef struct {
     int src, port, input, order;
-    int nkey;                      /* the weights of the last nodes asked for (a memo) */
-    double key[CFX_DEPTH + 1], w[CFX_DEPTH];
+    cfx_memo memo[2];              /* [0] the held mean (L > 0), [1] the point value (L = 0) */
 } cfx_link;
 
 typedef struct {
@@ -50,38 +55,37 @@ static double cfx_basis(const double *s, int n, int j, double x) {
     return v;
 }
 
-/* the weights of link l for nodes s[0..n-1] over [0, len], remembered for the next call
- * with the same nodes (every step, once the histories are full and the rates one) */
-static const double *cfx_weights(cfx_link *l, const double *s, int n, double len) {
-    int same = l->nkey == n && l->key[n] == len;
-    for (int j = 0; same && j < n; j++) same = l->key[j] == s[j];
-    if (same) return l->w;
-    for (int j = 0; j < n; j++) {
-        if (len == 0.0) l->w[j] = cfx_basis(s, n, j, 0.0);
-        else {
-            const double mid = 0.5 * (0.0 + len);
-            l->w[j] = (cfx_basis(s, n, j, 0.0) + 4.0 * cfx_basis(s, n, j, mid) + cfx_basis(s, n, j, len)) / 6.0;
-        }
-        l->key[j] = s[j];
-    }
-    l->key[n] = len;
-    l->nkey = n;
-    return l->w;
+/* the weights for the nodes s_j = d[j] (j < n) over [0, len] into w (extrapolation.weights) */
+static void cfx_weights(const long *d, int n, long len, double *w) {
+    double s[CFX_DEPTH];
+    for (int j = 0; j < n; j++) s[j] = (double)d[j];
+    const double L = (double)len, mid = 0.5 * (0.0 + L);
+    for (int j = 0; j < n; j++)
+        w[j] = len == 0 ? cfx_basis(s, n, j, 0.0)
+                        : (cfx_basis(s, n, j, 0.0) + 4.0 * cfx_basis(s, n, j, mid) + cfx_basis(s, n, j, L)) / 6.0;
 }
 
 /* link l's value: the mean over [a, b] (base steps) of its source's polynomial, or the
- * source's output for order 0 */
+ * source's output for order 0. The weights depend on the offsets T_j - a and b - a only:
+ * remembered per link (the same every step once the histories are full and the rates one). */
 static double cfx_value(cfx *x, cfx_link *l, long a, long b) {
     const cf_node *src = &x->c->nodes[l->src];
     if (l->order == 0) return src->y[l->port];
     int n = x->hcount[l->src];
     if (n > l->order + 1) n = l->order + 1;
-    double s[CFX_DEPTH];
-    for (int j = 0; j < n; j++) s[j] = (double)(x->htime[l->src * CFX_DEPTH + j] - a);
-    const double *w = cfx_weights(l, s, n, (double)(b - a));
+    const long *T = x->htime + l->src * CFX_DEPTH;
+    cfx_memo *m = &l->memo[b == a];
+    int same = m->nkey == n && m->key[n] == b - a;
+    for (int j = 0; same && j < n; j++) same = m->key[j] == T[j] - a;
+    if (!same) {
+        for (int j = 0; j < n; j++) m->key[j] = T[j] - a;
+        m->key[n] = b - a;
+        m->nkey = n;
+        cfx_weights(m->key, n, b - a, m->w);
+    }
     const double *y = x->hy + x->hoff[l->src];
     double v = 0.0;
-    for (int j = 0; j < n; j++) v += w[j] * y[j * src->ny + l->port];
+    for (int j = 0; j < n; j++) v += m->w[j] * y[j * src->ny + l->port];
     return v;
 }
 
