@@ -9,7 +9,9 @@ from __future__ import annotations
 from crawlerfeed.blas import one_thread
 from crawlerfeed.diagram import prepare
 from crawlerfeed.diagram.coupling import coupling_of
+from crawlerfeed.errors import UserError
 from crawlerfeed.run import run, strategies
+from crawlerfeed.run.engines import strategy_problem
 
 from .compiled_engine import CHUNK, CompiledWhole, available, native_node
 from .compiled_explicit import CompiledExplicit
@@ -32,7 +34,11 @@ def simulate(model, stop=None, step=None, master=None, output_interval=None, pro
         diagram, record, exp = prepare(model, record, stop=stop, step=step, master=master,
                                        output_interval=output_interval)
         c = coupling_of(diagram, coupling)
-        if strategies.choose(c, exp.step) == "explicit":
+        strategy = strategies.choose(c, exp.step)
+        problem = strategy_problem(ENGINE.name, strategy, c)   # also when called directly, not by engines.choose
+        if problem:
+            raise UserError(f"engine {ENGINE.name}: {problem}; use the python engine")
+        if strategy == "explicit":
             return run(CompiledExplicit(diagram, exp, record, c), progress, chunk)
         groups = split(diagram, exp.step)
         if len(groups) == 1 and groups[0][1] is not None:
