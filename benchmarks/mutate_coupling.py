@@ -1,4 +1,5 @@
-"""One-line mutations of crawlerfeed/coupling (and the kernel's coupled strategies), each run
+"""One-line mutations of crawlerfeed/coupling (the kernel's coupled strategies, and the
+compiled engine's explicit coupling fmus/c/cf_explicit.c), each run
 against the coupling tests: a mutant the tests do not fail on ("survived") is a defect they
 would miss. Not part of the test suite (minutes per mutant on a loaded machine):
 
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-KILL_SET = ["tests/test_coupling.py", "tests/test_coupling_multirate.py", "tests/test_coupling_stability.py",
+KILL_SET = ["tests/test_compiled_coupling.py", "tests/test_coupling.py", "tests/test_coupling_multirate.py", "tests/test_coupling_stability.py",
             "tests/test_kernel.py", "tests/test_adaptive.py"]
 
 # name: (file, the exact text, its mutation)
@@ -43,8 +44,19 @@ MUTANTS = {
                                     "            v = self.blocks[L.src].y[L.port]\n        else:",
                                     "        if True:\n            v = self.blocks[L.src].y[L.port]\n        else:"),
     "mean over the step taken at its start": ("crawlerfeed/coupling/extrapolation.py",
-                                              "result.append(float((P(b) - P(a)) / (b - a)))",
-                                              "result.append(float(basis(a)))"),
+                                              "(basis(nodes, j, a) + 4.0 * basis(nodes, j, m) + basis(nodes, j, b)) / 6.0",
+                                              "basis(nodes, j, a)"),
+    "C: slow node steps h, not m h": ("fmus/c/cf_explicit.c", "step_node(x->c, i, t, (double)m * h)",
+                                      "step_node(x->c, i, t, h)"),
+    "C: refresh of feedthrough nodes dropped (GS)": ("fmus/c/cf_explicit.c", "if (x->refresh[i] && cfx_refresh(",
+                                                     "if (0 && cfx_refresh("),
+    "C: Jacobi refresh dropped": ("fmus/c/cf_explicit.c", "if (k % m || !x->feedthrough[i] || !(m == 1 || x->refresh[i]))",
+                                  "if (1)"),
+    "C: history holds one value": ("fmus/c/cf_explicit.c", "if (x->hcount[i] < CFX_DEPTH) x->hcount[i]++;",
+                                   "x->hcount[i] = 1;"),
+    "C: weights computed once per link": ("fmus/c/cf_explicit.c", "    if (!same) {", "    if (m->nkey == 0) {"),
+    "C: extrapolation order ignored": ("fmus/c/cf_explicit.c", "if (l->order == 0) return src->y[l->port];",
+                                       "return src->y[l->port];"),
     "energy: flow side uses the effort's held value": ("crawlerfeed/coupling/energy.py",
                                                       "E[1] += h * held[le.index] * 0.5 * (f0 + f)",
                                                       "E[1] += h * held[lf.index] * 0.5 * (f0 + f)"),
@@ -65,7 +77,8 @@ MUTANTS = {
                                      "                pass\n"),
 }
 
-# mutants expected to survive, with the reason (none at present: the last run killed all 16;
+# mutants expected to survive, with the reason (none at present: the last full run killed all 16, and
+# the six C mutants and the Simpson text of 'mean over the step' were killed when added;
 # the first four are those the coupling tests once missed)
 SURVIVORS: dict[str, str] = {}
 

@@ -44,9 +44,10 @@ def _file(tmp_path, text, name="d.yaml"):
 @pytest.mark.parametrize("master", MASTERS)
 @pytest.mark.parametrize("order", [1, 2])
 def test_stick_slip_rig_is_the_python_strategy_bit_for_bit(master, order):
-    # 1 s of the LuGre rig (sticking and the first slip), every input extrapolated
+    # 1 s of the LuGre rig (sticking and the first slip), every input extrapolated; recorded
+    # inputs are the values held over the last step (or refreshed at its end) in both
     spec = load_spec(RIG, experiment={"stop": 1.0, "master": master})
-    _same(*_both(spec, coupling={"extrapolation": order}))
+    _same(*_both(spec, coupling={"extrapolation": order}, record=["body.v", "body.F", "net.in2", "spring.x1"]))
 
 
 @pytest.mark.parametrize("master", MASTERS)
