@@ -8,6 +8,8 @@ cached by the SHA-256 of its sources, flags and compiler, and loaded with ctypes
 
 - All nodes native: ``cfe_run`` steps chunks of steps and writes the recorded rows into a
   numpy buffer; no Python call per step. Python runs between chunks (Ctrl-C, progress).
+- The explicit coupling (extrapolation, node steps): compiled_explicit.CompiledExplicit,
+  ``cfx_run`` of cf_explicit.c, every node native.
 - Some nodes not native (FMU nodes, a block without a C model): the native nodes form
   *parts*, the maximal runs of native nodes in the execution order; each part is one block
   (CompiledPart) that the Python master steps beside the others, one C call per step. The

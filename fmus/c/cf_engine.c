@@ -13,7 +13,8 @@
  * buffer: no Python call per step. It stops at the first step after which an output is
  * not finite, or at a failing model, and says which with *status. cfe_exchange is one call
  * of a compiled part of a diagram stepped by the Python master (beside FMU nodes): inputs
- * in, initialise / step / refresh, outputs out.
+ * in, initialise / step / refresh, outputs out. cf_explicit.c (included at the end) is the
+ * second strategy: the explicit coupling (extrapolated inputs, node rates), cfx_run.
  */
 #include "cf_core.c"
 
