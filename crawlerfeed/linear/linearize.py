@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import UserError
 from . import margins as _margins
 from .assembly import Assembled
+from ..blas import one_thread
 from .model import LinearModel, linear_model
 from .modes import modes
 from .operating import at_time, steady as steady_point
@@ -136,7 +137,14 @@ def linearize(model, *, at: float | None = None, steady=None, speed_parameter: s
               inputs=(), outputs=(), parameters=None, with_parameters=None) -> Linearization:
     """Linearise a diagram (path, Spec or Diagram) at steady sliding (default; ``steady=V`` for
     a speed of its own) or at time ``at`` of the reference solution. inputs/outputs: "node.port";
-    parameters: {"node.param": value} (on a Spec through `with_parameters`, see ``planned``)."""
+    parameters: {"node.param": value} (on a Spec through `with_parameters`, see ``planned``).
+    BLAS keeps one thread inside (crawlerfeed.blas): the matrices are ~100 states, and on 2
+    loaded cores the default threads made the screw's products 55 ms a linearisation, not 2."""
+    with one_thread():
+        return _linearize(model, at, steady, speed_parameter, inputs, outputs, parameters, with_parameters)
+
+
+def _linearize(model, at, steady, speed_parameter, inputs, outputs, parameters, with_parameters) -> Linearization:
     diagram = planned(model, parameters, with_parameters)
     asm = Assembled(diagram)
     if at is not None and steady is not None and steady is not False:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 UNSTABLE = 1e-6  # 1/s: a pole with a larger real part is unstable
 
@@ -42,6 +41,8 @@ def margins(model, omega=None) -> dict:
     Returns gain_margin (ratio, inf when the phase never crosses), gain_margin_db,
     phase_crossover_hz, phase_margin_deg (inf when |L| never crosses 1), gain_crossover_hz,
     and every crossing found (gain_crossovers_hz, phase_crossovers_hz)."""
+    from scipy.optimize import brentq   # here: importing scipy.optimize is 0.45 s of every linearisation's start
+
     L = _scalar(model)
     w = frequency_grid(model.A) if omega is None else np.asarray(omega, float)
     vals = -model.frequency_response(w)[:, 0, 0]

@@ -12,6 +12,7 @@ band changes sign between two speeds of the grid (refined by bisection on the si
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -25,11 +26,25 @@ from .signals import FEED_SPEED
 BANDS = {"stick-slip": (0.0, 50.0), "chain": (50.0, math.inf)}  # Hz
 
 
-def eigenvalues(path: str, speed: float, overrides: Mapping[str, Any] | None = None,
+def eigenvalues(path, speed: float, overrides: Mapping[str, Any] | None = None,
                 param: str = FEED_SPEED) -> np.ndarray:
-    """Eigenvalues [1/s] of the closed loop of diagram `path` linearised at steady sliding."""
-    lin = linearize(path, parameters=dict(overrides or {}, **{param: float(speed)}), steady=float(speed))
-    return lin.eigenvalues
+    """Eigenvalues [1/s] of the closed loop of diagram `path` (a file, or a Spec loaded once by
+    `loaded` for many speeds) linearised at steady sliding."""
+    from crawlerfeed.api import with_parameters
+    from crawlerfeed.blas import one_thread
+
+    extra = {} if isinstance(path, (str, Path)) else {"with_parameters": with_parameters}
+    with one_thread():   # ~100 states: see crawlerfeed.linear.linearize
+        lin = linearize(path, parameters=dict(overrides or {}, **{param: float(speed)}), steady=float(speed), **extra)
+        return lin.eigenvalues
+
+
+def loaded(path: str, overrides: Mapping[str, Any] | None = None):
+    """The Spec of diagram `path` with `overrides`, read once for the many linearisations of a
+    scan (the YAML was half of each: 11.6 -> 5.5 ms on the dual drive, the same eigenvalues)."""
+    from crawlerfeed.diagram import load_spec
+
+    return load_spec(path, dict(overrides or {}) or None)
 
 
 def growth(path: str, speed: float, overrides=None, param: str = FEED_SPEED) -> dict:
@@ -51,8 +66,9 @@ def hopf_speeds(path: str, lo: float, hi: float, n: int = 16, overrides=None,
     if not 0 < lo < hi:
         raise UserError(f"need 0 < lo < hi for the Hopf scan, got {lo:g}, {hi:g} m/s")
     grid = [lo * (hi / lo) ** (i / (n - 1)) for i in range(n)]
-    found, rows = crossings(lambda V: growth(path, V, overrides, param), grid, BANDS, tol)
-    hopf = [{"band": c["band"], "speed": c["value"], "frequency_hz": _crossing_frequency(path, c, overrides, param),
+    spec = loaded(path, overrides)
+    found, rows = crossings(lambda V: growth(spec, V, None, param), grid, BANDS, tol)
+    hopf = [{"band": c["band"], "speed": c["value"], "frequency_hz": _crossing_frequency(spec, c, None, param),
              "kind": c["kind"]} for c in found]
     return {"grid": [{"speed": V, **{k: list(v) for k, v in r.items()}} for V, r in zip(grid, rows)],
             "hopf": hopf}
