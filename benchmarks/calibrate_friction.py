@@ -90,7 +90,8 @@ def fit(pool, jobs, path, speed, lo, hi, make, geometric, rel_tol=0.01):
 
 
 def check(pool, jobs, path, over, lo, hi) -> float:
-    res = critical_speed(str(path), lo, hi, 0.05e-3, over, jobs=jobs, executor=pool)
+    res = critical_speed(str(path), lo, hi, 0.05e-3, over, jobs=jobs, executor=pool,
+                         search="full")   # identification 1's calibration, as it ran
     a, b = res.bracket
     log(f"  V_cr {res.critical_speed * 1e3:.3f} mm/s (bracket {a * 1e3:.3f}-{b * 1e3:.3f})")
     return res.critical_speed

@@ -261,3 +261,73 @@ def test_a_growing_stick_slip_pair_needs_no_long_run(monkeypatch):
     monkeypatch.setattr(rl, "oscillating_rates", lambda path, v, o, p: {"stick-slip": (0.02, 1.17)})
     got = rl.required_length("x", {}, "p", [2.4e-3], base=6.0)
     assert got["needed_s"] == pytest.approx(55.0) and got["stop_s"] == 96.0
+
+
+# -- the seeded search ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("seed", [2.0e-3 - 3e-6, 1.2e-3, 3.3e-3])
+def test_seeded_bisection_brackets_the_threshold_from_near_and_far(seed):
+    # next to the threshold: the two runs seed ± tol/2 are the answer; far below or above it
+    # (a subcritical boundary, a linear instability the runs do not sustain): the walk away
+    # from the seed in doubling steps finds it, and quadrisection narrows it to tol
+    evaluate, calls = _synthetic(2.0e-3)
+    tol = 2e-5
+    res = bisect(evaluate, 0.5e-3, 5e-3, tol, seed=seed)
+    a, b = res.bracket
+    assert a < 2.0e-3 <= b and b - a <= tol * (1 + 1e-9)
+    speeds = [r["speed"] for r in res.runs]
+    assert speeds[:2] == [seed - tol / 2, seed + tol / 2] and len(set(speeds)) == len(speeds)
+    if abs(seed - 2.0e-3) < tol / 2:   # the full search of the same bracket takes 14 runs
+        assert res.bracket == (seed - tol / 2, seed + tol / 2) and len(res.runs) == 2
+
+
+def test_seeded_walk_that_finds_no_boundary_falls_back_or_says_so():
+    evaluate, _ = _synthetic(2e-3)
+    with pytest.raises(UserError, match="upper end 1.5 mm/s is creeping"):   # walked up to hi, still creeping
+        bisect(evaluate, 1e-3, 1.5e-3, 1e-5, seed=1.2e-3)
+
+    def band(speeds):   # creeps only in [1, 2) mm/s: walking down from 3 reaches lo = 0.5 smooth
+        return [{"speed": s, "ripple": 0.0, "creeping": 1e-3 <= s < 2e-3} for s in speeds]
+
+    res = bisect(band, 0.5e-3, 5e-3, 2e-5, seed=3e-3)   # the full scan takes over from the ends
+    assert res.bracket[0] < 2e-3 <= res.bracket[1]
+
+
+def test_seed_is_the_highest_loss_of_stability_unless_a_chain_band_needs_the_full_scan():
+    from crawlerfeed.paper.critical_speed import seed_of
+
+    ss = [{"band": "stick-slip", "speed": 0.6e-3, "kind": "onset"}, {"band": "stick-slip", "speed": 1.17e-3, "kind": "loss"}]
+    assert seed_of({"hopf": ss}, "auto")[0] == 1.17e-3
+    chain = ss + [{"band": "chain", "speed": 1.25e-3, "kind": "loss"}]
+    seed, why = seed_of({"hopf": chain}, "auto")
+    assert seed is None and "chain band" in why and "1.250" in why
+    assert seed_of({"hopf": chain}, "seeded")[0] == 1.25e-3
+    assert seed_of({"hopf": ss[:1]}, "auto")[0] is None
+    with pytest.raises(UserError, match="loses stability nowhere"):
+        seed_of({"hopf": []}, "seeded")
+    assert seed_of({"error": "no steady state"}, "auto")[0] is None
+
+
+def test_seeded_and_full_search_agree_on_the_rigs_subcritical_boundary():
+    # the rig's sliding is linearly stable from ~4 mm/s, its limit cycle from rest lives up to
+    # 34-39 mm/s (the Radau reference, test above): the seeded walk climbs ~30 mm/s to it
+    kw = dict(param="command.slope", signal="body.v", jobs=1, sliding=False, mechanism=False)
+    seeded = critical_speed(RIG, 1e-3, 60e-3, 4e-3, search="seeded", **kw)
+    full = critical_speed(RIG, 1e-3, 60e-3, 4e-3, search="full", **kw)
+    assert seeded.extra["search"]["kind"] == "seeded" and full.extra["search"]["kind"] == "full"
+    assert seeded.extra["search"]["seed_mm_s"] < 5
+    for res in (seeded, full):
+        a, b = res.bracket
+        assert a < 0.039 and b > 0.034 and b - a <= 4e-3 * (1 + 1e-9)
+
+
+def test_seeded_search_of_the_single_drive_is_a_few_runs_either_side_of_the_hopf_speed():
+    # measured: Hopf 2.4020 mm/s; 2.392 creeps (stick-slip 3.96 Hz), 2.412 settles, in 96 s runs
+    # (the linearisation's length for rates -0.087 / +0.085 1/s) and again in 192 s (not repeated
+    # here: 1 s more); the full search (19 runs of 192 s, 384 s the same) gave 2.395-2.405
+    res = critical_speed(str(Path(__file__).parents[1] / "scenarios" / "single_drive.yaml"), 0.5e-3, 5e-3, 0.02e-3,
+                         jobs=1, sliding=False, hopf=True, stop=96.0, auto_length=False)
+    out = res.as_json()
+    a, b = out["bracket_mm_s"]
+    assert out["search"]["kind"] == "seeded" and 2.39 < a < 2.395 and 2.405 < b < 2.42
+    assert out["mechanism"] == "stick-slip" and [r["stop"] for r in out["runs"]] == [96.0, 96.0] and out["hopf"]["agrees"] is True and "search started" in out["hopf"]["note"]

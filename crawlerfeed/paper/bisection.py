@@ -76,10 +76,10 @@ def planned_runs(lo: float, hi: float, tol: float, per_round: int = PROBES) -> i
 def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: float, tol: float,
            per_round: int = PROBES, on_run: Callable[[dict], None] | None = None, scan: int = SCAN,
            on_plan: Callable[[int], None] | None = None, key: Callable[[dict], bool] = creeping,
-           what: str = "creeping") -> CriticalSpeed:
+           what: str = "creeping", seed: float | None = None) -> CriticalSpeed:
     """Bracket the boundary of `key` (module docstring). `evaluate(speeds)` returns one dict per
     speed with at least 'speed' (it may run them in parallel); `key(run)` says whether the run
-    has the property (default: creeping)."""
+    has the property (default: creeping); `seed` [m/s]: start next to it (module docstring)."""
     if not (lo > 0 and hi > lo):
         raise UserError(f"need 0 < lo < hi, got lo = {lo * 1e3:g} mm/s, hi = {hi * 1e3:g} mm/s")
     if tol <= 0:
@@ -90,7 +90,8 @@ def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: flo
     known: dict[float, bool] = {}
 
     def run(speeds):
-        out = evaluate(list(speeds))
+        todo = [v for v in dict.fromkeys(speeds) if v not in known]
+        out = evaluate(todo) if todo else []
         for r in out:
             runs.append(r)
             known[r["speed"]] = bool(key(r))
@@ -98,8 +99,53 @@ def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: flo
                 on_run(r)
         return out
 
-    r_lo, r_hi = run([lo, hi])
+    if seed is not None and lo < seed < hi:
+        walked = _walk(run, known, seed, lo, hi, tol)
+        if walked is not None:
+            lo, hi = walked
+            if on_plan is not None:
+                on_plan(len(runs) + planned_runs(lo, hi, tol, per_round) - 2)
+    if not (known.get(lo) is True and known.get(hi) is False):
+        lo, hi = _ends(run, known, runs, lo, hi, tol, per_round, scan, on_plan, what)
+    rounds = 0
+    while hi - lo > tol * (1 + 1e-9):
+        pts = [lo + (hi - lo) * i / (per_round + 1) for i in range(1, per_round + 1)]
+        run(pts)
+        rounds += 1
+        grid = sorted([(lo, True)] + [(p, known[p]) for p in pts] + [(hi, False)])
+        i = max(j for j, (_, c) in enumerate(grid) if c)
+        lo, hi = grid[i][0], grid[i + 1][0]
+    speeds = sorted(known)
+    monotone = all(not (known[a] is False and known[b] is True) for a, b in zip(speeds, speeds[1:]))
+    return CriticalSpeed(0.5 * (lo + hi), (lo, hi), runs, rounds, monotone, time.perf_counter() - wall0)
+
+
+def _walk(run, known, seed, lo, hi, tol) -> tuple[float, float] | None:
+    """(a creeping speed, the non-creeping one next above it) found from seed ± tol/2 by steps
+    away from the seed that double; None when the walk reaches lo or hi without one."""
+    a, b = max(lo, seed - tol / 2), min(hi, seed + tol / 2)
+    run([a, b])
+    step = tol
+    while known[b]:            # the boundary lies above: walk up
+        if b >= hi:
+            return None
+        a, b = b, min(hi, b + step)
+        step *= 2
+        run([b])
+    while not known[a]:        # the boundary lies below: walk down
+        if a <= lo:
+            return None
+        a, b = max(lo, a - step), a
+        step *= 2
+        run([a])
+    return a, b
+
+
+def _ends(run, known, runs, lo, hi, tol, per_round, scan, on_plan, what) -> tuple[float, float]:
+    """(lo, hi) with lo having the property and hi not: the given ends, or after the scan."""
+    run([lo, hi])
     if known[hi]:
+        r_hi = next(r for r in runs if r["speed"] == hi)
         raise UserError(f"the upper end {hi * 1e3:g} mm/s is {what} (envelope {r_hi.get('ripple', math.nan):.3g}); "
                         "choose a higher --hi")
     if not known[lo]:
@@ -116,14 +162,4 @@ def bisect(evaluate: Callable[[Sequence[float]], list[dict]], lo: float, hi: flo
         hi = min(v for v in grid + [hi] if v > lo)
         if on_plan is not None:  # the number of runs still to come changed
             on_plan(len(runs) + planned_runs(lo, hi, tol, per_round) - 2)
-    rounds = 0
-    while hi - lo > tol * (1 + 1e-9):
-        pts = [lo + (hi - lo) * i / (per_round + 1) for i in range(1, per_round + 1)]
-        run(pts)
-        rounds += 1
-        grid = sorted([(lo, True)] + [(p, known[p]) for p in pts] + [(hi, False)])
-        i = max(j for j, (_, c) in enumerate(grid) if c)
-        lo, hi = grid[i][0], grid[i + 1][0]
-    speeds = sorted(known)
-    monotone = all(not (known[a] is False and known[b] is True) for a, b in zip(speeds, speeds[1:]))
-    return CriticalSpeed(0.5 * (lo + hi), (lo, hi), runs, rounds, monotone, time.perf_counter() - wall0)
+    return lo, hi

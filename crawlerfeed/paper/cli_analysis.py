@@ -60,6 +60,10 @@ def register(sub):
     p.add_argument("--fixed-length", action="store_true", help="keep --stop: no length from the linearisation, "
                    "no doubling check (undecided runs are still repeated longer)")
     p.add_argument("--no-hopf", action="store_true", help="skip the linear cross-check (Hopf speeds)")
+    p.add_argument("--search", choices=("auto", "seeded", "full"), default="auto",
+                   help="seeded: start next to the Hopf speed of the linearised loop (a few runs); full: "
+                   "quadrisect [lo, hi] from its ends; auto (default): seeded unless the loop is not linearised, "
+                   "loses stability nowhere, or its chain band (> 50 Hz) changes stability in [lo, hi]")
     p.add_argument("--no-mechanism", action="store_true", help="skip bracketing the flutter band's edges")
     p.add_argument("--no-sliding", action="store_true", help="skip the boundary from steady sliding "
                    "(the subcritical range)")
@@ -96,7 +100,7 @@ def cmd_critical_speed(args) -> int:
     res = critical_speed(args.diagram, lo, hi, tol, overrides, param=args.param, signal=args.signal,
                          stop=_seconds(args.stop, "stop"), jobs=jobs, progress=not args.quiet,
                          hopf=not args.no_hopf, auto_length=not args.fixed_length,
-                         mechanism=not args.no_mechanism, sliding=not args.no_sliding)
+                         mechanism=not args.no_mechanism, sliding=not args.no_sliding, search=args.search)
     if args.json:
         out = {"diagram": os.path.abspath(args.diagram), "param": args.param, "signal": args.signal,
                "tol_mm_s": tol * 1e3, "jobs": jobs}
@@ -117,6 +121,8 @@ def print_summary(res) -> None:
           f"(creeps at {a * 1e3:.3f}, smooth at {b * 1e3:.3f} mm/s"
           + (f"; {mech} at {f:.2f} Hz" if mech else "") + f"; {len(res.runs)} runs, {res.wall_s:.1f} s wall"
           + (f", engine {x['engine']}" if x.get("engine") else "") + ")")
+    if x.get("search"):
+        print(f"  search: {x['search']['note']}")
     length = x.get("length")
     if length:
         d = length.get("doubled")

@@ -16,6 +16,14 @@ oscillation and smooth sliding, with its mechanism (docs/critical-speed.md, docs
    boundary from rest, the speeds in between slide when started sliding and creep from rest.
 5. ``hopf=True``: the linear cross-check (crawlerfeed.paper.hopf_check) against the Hopf speed
    of the boundary's mechanism; its scan runs in the pool beside the simulations.
+
+``search``: "full" brackets [lo, hi] by quadrisection from its ends (steps 1-4 as above).
+"seeded" starts every creeping boundary next to the highest speed at which the linearised loop
+loses stability (the Hopf scan first, then crawlerfeed.paper.bisection's seeded walk), and
+takes its first length from the linearisation at the seed's bracket: a few runs instead of
+fourteen a bracket, each end still a simulation, the doubling check still made. "auto"
+(default) is seeded when the scan finds such a speed and no chain-band (> 50 Hz) crossing in
+[lo, hi] (a fluttering band needs the full scan of its runs to be seen), else full.
 """
 
 from __future__ import annotations
@@ -46,29 +54,40 @@ class Search:
     """The bisections of one diagram at a run length and start, sharing the evaluator's runs."""
 
     def __init__(self, ev: DiagramEvaluator, lo: float, hi: float, tol: float, per_round: int, on_run=None,
-                 on_plan=None):
+                 on_plan=None, seed: float | None = None):
         self.ev, self.lo, self.hi, self.tol, self.per_round = ev, lo, hi, tol, per_round
-        self.on_run, self.on_plan = on_run, on_plan
+        self.on_run, self.on_plan, self.seed = on_run, on_plan, seed
 
     def boundary(self, stop: float, start: str = REST, from_speed: float | None = None, lo=None, hi=None,
                  key=None, what="creeping") -> CriticalSpeed:
         if self.on_plan is not None:
             self.on_plan(planned_runs(lo or self.lo, hi or self.hi, self.tol, self.per_round))
-        kw = {"key": key} if key is not None else {}
+        kw = {"key": key} if key is not None else {"seed": self.seed}   # seeded: creeping boundaries only
         return bisect(self.ev.at(stop, start, from_speed), lo or self.lo, hi or self.hi, self.tol, self.per_round,
                       on_run=self.on_run, what=what, **kw)
 
 
-def settle_length(search: Search, base: float, auto: bool = True, cap: float = MAX_STOP) -> tuple[CriticalSpeed, dict]:
-    """(bracket at a length that doubling does not move, its length record): steps 1-2 above."""
+def seed_bracket(seed: float, lo: float, hi: float, tol: float) -> list[float]:
+    """The speeds [m/s] a seeded search starts with (bisection._walk's first pair)."""
+    return [max(lo, seed - tol / 2), min(hi, seed + tol / 2)]
+
+
+def settle_length(search: Search, base: float, auto: bool = True, cap: float = MAX_STOP,
+                  first: tuple[list[float], dict] | None = None) -> tuple[CriticalSpeed, dict]:
+    """(bracket at a length that doubling does not move, its length record): steps 1-2 above;
+    `first`: (the seed's bracket, required_length there), the first length of a seeded search."""
     ev = search.ev
     L = base
+    lin = None
+    if auto and first is not None:
+        lin = first[1]
+        L = max(L, lin["stop_s"])
     res = search.boundary(L)
     history = [{"stop_s": L, "bracket_mm_s": _mm(res.bracket)}]
-    lin = None
     if auto:
         for _ in range(8):
-            lin = required_length(ev.path, ev.overrides, ev.param, res.bracket, base, cap)
+            if first is None or list(res.bracket) != first[0]:   # else: asked at these speeds already
+                lin = required_length(ev.path, ev.overrides, ev.param, res.bracket, base, cap)
             if lin["stop_s"] <= L:
                 break
             L = lin["stop_s"]
@@ -159,20 +178,58 @@ def subcritical(search: Search, stop: float, res: CriticalSpeed, diagram_ok: boo
     return out
 
 
+SEARCHES = ("auto", "seeded", "full")
+
+
+def seeding(path: str, lo: float, hi: float, tol: float, overrides, param: str, search: str, base: float,
+            cap: float = MAX_STOP) -> tuple[dict, float | None, str, tuple | None]:
+    """(hopf_scan, seed or None, why, (the seed's bracket, required_length there) or None): what a
+    seeded search needs before its first run, in one task (the linearisation then warm in the
+    process that scanned). Top-level, for the pool."""
+    scan = hopf_scan(path, lo, hi, overrides, param)
+    seed, why = seed_of(scan, search)
+    if seed is None:
+        return scan, seed, why, None
+    at = seed_bracket(seed, lo, hi, tol)
+    return scan, seed, why, (at, required_length(path, overrides, param, at, base, cap))
+
+
+def seed_of(scan: dict, search: str) -> tuple[float | None, str]:
+    """(seed [m/s] or None, why) from a hopf_scan for `search` "auto" or "seeded" (module
+    docstring): the highest speed at which a band loses stability going up."""
+    if "error" in scan:
+        if search == "seeded":
+            raise UserError(f"--search seeded needs the linearised loop: {scan['error']}")
+        return None, f"full: the loop is not linearised ({scan['error']})"
+    loss = [h for h in scan["hopf"] if h["kind"] == "loss"]
+    chain = [h for h in scan["hopf"] if h["band"] == "chain"]
+    if not loss:
+        if search == "seeded":
+            raise UserError("--search seeded: the linearised loop loses stability nowhere in [lo, hi]")
+        return None, "full: the linearised loop loses stability nowhere in [lo, hi]"
+    top = max(loss, key=lambda h: h["speed"])
+    if chain and search == "auto":
+        return None, (f"full: the chain band (> 50 Hz) changes stability at "
+                      + ", ".join(f"{h['speed'] * 1e3:.3f}" for h in chain) + " mm/s, a flutter band to scan")
+    return top["speed"], f"seeded at the {top['band']} band's Hopf speed {top['speed'] * 1e3:.4f} mm/s"
+
+
 def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mapping[str, Any] | None = None,
                    param: str = DEFAULT_PARAM, signal: str = DEFAULT_SIGNAL, stop: float | None = None,
                    jobs: int | None = None, per_round: int | None = None, progress: bool = False,
                    executor: Executor | None = None, desc: str = "critical speed",
                    hopf: bool = False, auto_length: bool = True, mechanism: bool = True,
-                   sliding: bool = True, on_run=None) -> CriticalSpeed:
+                   sliding: bool = True, on_run=None, search: str = "auto") -> CriticalSpeed:
     """The critical speed of a diagram file (module docstring); speeds in m/s, `stop` the first
     run's length [s] (default: the diagram's). `per_round` probes a round (default PROBES, never
     the worker count); `auto_length` steps 2, `mechanism` step 3, `sliding` step 4, `hopf` 5;
-    `on_run(run)` after each simulation."""
+    `search` "auto" | "seeded" | "full"; `on_run(run)` after each simulation."""
     from ..compiled import default_engine
     from ..diagram import load_diagram
 
     wall0 = time.perf_counter()
+    if search not in SEARCHES:
+        raise UserError(f"--search {search!r}: expected one of {', '.join(SEARCHES)}")
     overrides = dict(overrides or {})
     check_diagram(path, overrides, param, signal)
     diagram = load_diagram(path, overrides)
@@ -196,24 +253,37 @@ def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mappi
 
     try:
         with DiagramEvaluator(path, overrides, param, signal, jobs=jobs, executor=executor) as ev:
-            scan = ev.submit(hopf_scan, path, lo, hi, overrides, param) if hopf else None
-            search = Search(ev, lo, hi, tol, per_round or PROBES, tick, plan if bar else None)
-            res, length = settle_length(search, base, auto_length)
+            seed, why, first = None, "full search asked for", None
+            if search != "full":
+                args = (path, lo, hi, tol, overrides, param, search, base)
+                job = ev.submit(seeding, *args)
+                scan, seed, why, first = job.result() if job is not None else seeding(*args)
+            else:
+                scan = ev.submit(hopf_scan, path, lo, hi, overrides, param) if hopf else None
+            finder = Search(ev, lo, hi, tol, per_round or PROBES, tick, plan if bar else None, seed)
+            res, length = settle_length(finder, base, auto_length, first=first)
             L = length["stop_s"]
-            extra = {"engine": default_engine(), "probes_per_round": per_round or PROBES, "length": length}
+            extra = {"engine": default_engine(), "probes_per_round": per_round or PROBES,
+                     "search": {"kind": "seeded" if seed is not None else "full", "asked": search,
+                                "seed_mm_s": seed * 1e3 if seed is not None else None, "note": why},
+                     "length": length}
             mech, f = mechanism_at(res)
             extra.update(mechanism=mech, frequency_hz=f)
             if mechanism:
-                extra["flutter_band"] = flutter_band(search, L, res, mech)
+                extra["flutter_band"] = flutter_band(finder, L, res, mech)
             if sliding:
-                extra["subcritical"] = subcritical(search, L, res, can_start_sliding(diagram, param))
+                extra["subcritical"] = subcritical(finder, L, res, can_start_sliding(diagram, param))
             engines = sorted({r.get("engine") for r in ev.cache.values() if r.get("engine")})
             if engines:
                 extra["engine"] = engines[0] if len(engines) == 1 else engines
             res.runs, res.extra = ev.runs(L), extra
             if hopf:
-                done = scan.result() if scan is not None else hopf_scan(path, lo, hi, overrides, param)
+                done = scan if isinstance(scan, dict) else scan.result() if scan is not None else \
+                    hopf_scan(path, lo, hi, overrides, param)
                 res.hopf = cross_check(path, res.critical_speed, lo, hi, overrides, param, mech, res.bracket, done)
+                if seed is not None:
+                    res.hopf["note"] += (f"; the search started at {seed * 1e3:.4f} mm/s, the scan's highest loss of "
+                                         "stability, so the bracket's ends are the simulations on either side of it")
         res.wall_s = time.perf_counter() - wall0
         return res
     finally:
@@ -221,6 +291,6 @@ def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mappi
             bar.close()
 
 
-__all__ = ["CriticalSpeed", "DEFAULT_HI", "DEFAULT_LO", "DEFAULT_TOL", "DEFAULT_PARAM", "DEFAULT_SIGNAL",
+__all__ = ["SEARCHES", "seed_of", "CriticalSpeed", "DEFAULT_HI", "DEFAULT_LO", "DEFAULT_TOL", "DEFAULT_PARAM", "DEFAULT_SIGNAL",
            "DiagramEvaluator", "bisect", "check_diagram", "critical_speed", "cross_check", "explain",
            "planned_runs", "run_constant_feed", "STICK_SLIP", "FLUTTER"]

@@ -49,7 +49,8 @@ def study_one(model: str, drive: str, lo: float, hi: float, tol: float, jobs: in
     row = dict(model=model, drive=drive, v_cr_mm_s=None, bracket_lo_mm_s=None, bracket_hi_mm_s=None,
                mechanism="", f_dominant_hz=None, settling_s=None, runs=0, note="")
     try:
-        res = critical_speed(path, lo, hi, tol, jobs=jobs, desc=f"{model} {drive}")
+        res = critical_speed(path, lo, hi, tol, jobs=jobs, desc=f"{model} {drive}",
+                             search="full")   # docs/friction.md's table: models that flutter need the full scan
     except UserError as exc:          # e.g. no creeping speed in [lo, hi]
         row["note"] = str(exc)
         return row

@@ -227,7 +227,8 @@ def confirm(theta: Mapping[str, float], ex, jobs: int, log=print, stop: float | 
     out = {}
     for drive, path, lo, hi in (("single", SINGLE, 1.5e-3, 4e-3), ("dual", DUAL, 0.6e-3, 2.5e-3)):
         over = overrides(path, theta)
-        cs = critical_speed(path, lo, hi, 0.02e-3, over, jobs=jobs, executor=ex, stop=stop)
+        cs = critical_speed(path, lo, hi, 0.02e-3, over, jobs=jobs, executor=ex, stop=stop,
+                            search="full")   # the plans' bisection, as declared
         a, b = cs.bracket
         ends = [ex.submit(run_constant_feed, path, over, FEED_SPEED, v, stop=48.0, extensions=0) for v in (a, b)]
         below, above = (f.result() for f in ends)

@@ -309,7 +309,8 @@ def _outputs(theta: Mapping[str, float]) -> list[float]:
     y = []
     for path, lo, hi in ((SINGLE, 1.5e-3, 4e-3), (DUAL, 0.6e-3, 2.5e-3)):
         y.append(critical_speed(path, lo, hi, 0.02e-3, overrides(path, theta), jobs=1, stop=SENSITIVITY_STOP,
-                                auto_length=False, mechanism=False, sliding=False).critical_speed * 1e3)
+                                auto_length=False, mechanism=False, sliding=False,
+                                search="full").critical_speed * 1e3)   # as declared in the plan
     for path, V in ((SINGLE, 2.6e-3), (DUAL, 1.3e-3)):
         ts = run_constant_feed(path, overrides(path, theta), FEED_SPEED, V).get("settling_time")
         y.append(math.nan if ts is None else ts)
