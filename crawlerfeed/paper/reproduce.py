@@ -312,18 +312,23 @@ def _shown(s, run: dict) -> dict:
 
 
 def figures(p: Plan, runs: dict, ms: dict, out: Path) -> list[str]:
+    """Every figure with its CSV, drawn in a process pool of p.jobs workers (a figure is ≈ 0.25 s
+    of matplotlib, half of it the constrained layout: 5 s of the reproduction drawn one by one)."""
     from .figures import plot_figure, plot_pair
 
     runs = {s.name: _shown(s, runs[s.name]) for s in p.scenarios}
-    files, by_fig = [], {s.figure: s for s in p.scenarios if s.figure is not None}
-    for s in p.scenarios:
-        if s.figure is not None:
-            files += plot_figure(s, runs[s.name], ms[s.name], out / f"fig{s.figure:02d}.png")
+    by_fig = {s.figure: s for s in p.scenarios if s.figure is not None}
+    tasks = [(plot_figure, (s, runs[s.name], ms[s.name], out / f"fig{s.figure:02d}.png"))
+             for s in p.scenarios if s.figure is not None]
     for a, b in PAIRS:
         if a in by_fig and b in by_fig and runs[by_fig[a].name]["status"] == runs[by_fig[b].name]["status"] == "ok":
             sa, sb = by_fig[a], by_fig[b]
-            files += plot_pair((sa, runs[sa.name]), (sb, runs[sb.name]), out / f"pair_fig{a:02d}_fig{b:02d}.png")
-    return files
+            tasks.append((plot_pair, ((sa, runs[sa.name]), (sb, runs[sb.name]), out / f"pair_fig{a:02d}_fig{b:02d}.png")))
+    if p.jobs > 1 and len(tasks) > 1:
+        with make_executor(min(p.jobs, len(tasks))) as pool:
+            drawn = [pool.submit(fn, *args) for fn, args in tasks]
+            return [f for d in drawn for f in d.result()]
+    return [f for fn, args in tasks for f in fn(*args)]
 
 
 def _run_rows(p: Plan, runs: dict, ms: dict) -> list[dict]:
