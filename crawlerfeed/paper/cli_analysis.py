@@ -36,7 +36,8 @@ def _jobs(text) -> int:
 def register(sub):
     p = sub.add_parser(
         "critical-speed", help="find the critical creeping speed by bisection",
-        description="Bisection on the commanded feed speed: each speed is simulated from rest and judged "
+        description="Bisection on the commanded feed speed, started next to the Hopf speed of the linearised "
+        "loop (--search): each speed is simulated from rest and judged "
         "creeping when the oscillation envelope of the table speed (peak-to-peak/V in 1 s windows) stays "
         "above 0.05 without decaying, or the table stalls; a run whose envelope is still decaying or "
         "growing is repeated twice as long (up to 8x) until decided. The run length is the one the loop "
