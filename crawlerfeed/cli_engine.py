@@ -156,6 +156,7 @@ def cmd_run(args) -> int:
     from .compiled import SimulationError
     from .interrupts import deferred
     from .master import SimulationInterrupted
+    from . import result_stream
 
     times = {"stop": opt.quantity(args.stop, "s", "--stop"), "step": opt.quantity(args.step, "s", "--step"),
              "output_interval": opt.quantity(args.output_interval, "s", "--output-interval")}
@@ -166,20 +167,22 @@ def cmd_run(args) -> int:
         raise UserError(f"--plot {args.plot}: nothing to plot (the diagram records no signals)")
     other = _compared(args, times, spec)
     status, message = 0, None
-    try:
-        result = _simulate(args, spec)
-    except SimulationInterrupted as exc:  # SIGINT/SIGTERM: the rows so far, then 130/143
-        result, status = exc.result, exc.interrupt.exit_code
-        message = f"crawlerfeed: {exc}" + (f", written to {args.out}" if args.out else "")
-    except SimulationError as exc:
-        result, status = exc.result, 1
-        print(f"crawlerfeed: {exc}", file=sys.stderr)
-    fill_units(result, spec)
-    if result.meta.get("status") == "stopped":  # a normal end asked for by a block (an FMU)
-        print(f"crawlerfeed: {result.meta['reason']}", file=sys.stderr)
-    with deferred():  # a signal now must not cut the files in half
-        if args.out:
-            result.write(args.out)
+    with result_stream.streaming(_stream(args, spec)) as stream:  # --out written as the run goes
+        try:
+            result = _simulate(args, spec)
+        except SimulationInterrupted as exc:  # SIGINT/SIGTERM: the rows so far, then 130/143
+            result, status = exc.result, exc.interrupt.exit_code
+            message = f"crawlerfeed: {exc}" + (f", written to {args.out}" if args.out else "")
+        except SimulationError as exc:
+            result, status = exc.result, 1
+            print(f"crawlerfeed: {exc}", file=sys.stderr)
+        fill_units(result, spec)
+        if result.meta.get("status") == "stopped":  # a normal end asked for by a block (an FMU)
+            print(f"crawlerfeed: {result.meta['reason']}", file=sys.stderr)
+        with deferred():  # a signal now must not cut the files in half
+            if args.out:
+                result_stream.write_result(result, args.out, stream)
+    with deferred():
         if args.plot and len(result.time):
             from .api import plot
 
@@ -193,6 +196,16 @@ def cmd_run(args) -> int:
     if message is not None:
         print(message, file=sys.stderr)
     return status
+
+
+def _stream(args, spec):
+    """The --out file written while the run computes it (crawlerfeed.result_stream), or None."""
+    if not args.out or args.reference:
+        return None
+    from .labels import signal_units
+    from .result_stream import ResultStream
+
+    return ResultStream(args.out, signal_units(spec))
 
 
 def _compared(args, times, spec):

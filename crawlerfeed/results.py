@@ -102,7 +102,10 @@ class Result:
     def write(self, path: str | Path) -> Path:
         """Write the table in the format of the file's extension (.csv, .npz or .mat)."""
         path = check_out_path(path, "result file")
-        return {".csv": self.to_csv, ".npz": self.to_npz, ".mat": self.to_mat}[path.suffix.lower()](path)
+        try:
+            return {".csv": self.to_csv, ".npz": self.to_npz, ".mat": self.to_mat}[path.suffix.lower()](path)
+        except OSError as exc:   # disk full, a quota, a file-size limit: the target is left as it was
+            raise write_error(path, exc) from None
 
     @classmethod
     def read(cls, path: str | Path) -> "Result":
@@ -157,9 +160,7 @@ class Result:
 
     def to_npz(self, path: str | Path) -> Path:
         path = Path(path)
-        arrays = {"time": np.asarray(self.time, np.float64), "__signals__": np.array(self.names, dtype=str),
-                  "__units__": np.array(json.dumps({k: self.units.get(k) for k in self.signals}))}
-        arrays.update({k: np.asarray(v, np.float64) for k, v in self.signals.items()})
+        arrays = npz_arrays(self.names, self.units, self.time, self.signals)
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
             _savez(f, arrays)
         return path
@@ -179,18 +180,7 @@ class Result:
         from scipy.io import savemat
 
         path = Path(path)
-        nodes: dict[str, dict] = {}
-        units: dict[str, dict] = {}
-        for name, values in self.signals.items():
-            node, _, port = name.partition(".")
-            for part in (node, port):
-                if not _MAT_NAME.match(part) or part in _MAT_RESERVED:
-                    raise UserError(f"{path}: signal {name!r}: {part!r} cannot be a MATLAB field name "
-                                    f"(a letter first, at most 63 characters, not {', '.join(_MAT_RESERVED)})")
-            nodes.setdefault(node, {})[port] = np.asarray(values, np.float64)
-            units.setdefault(node, {})[port] = self.units.get(name) or "1"
-        content = {"time": np.asarray(self.time, np.float64), **nodes, "units": units,
-                   "signals": np.array(self.names, dtype=object)}
+        content = mat_content(path, self.units, self.time, self.signals)
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
             savemat(f, content, oned_as="column", long_field_names=True)
         return path
@@ -214,10 +204,43 @@ class Result:
             raise UserError(f"{path}: not a crawlerfeed result table ({exc})") from None
 
 
-def _savez(f, arrays: dict[str, np.ndarray]) -> None:
+def write_error(path: Path, exc: OSError) -> UserError:
+    """A result file that could not be written (disk full, a quota, a size limit), located."""
+    return UserError(f"{path}: cannot write the result table ({exc.strerror or exc}); the file was not written")
+
+
+def npz_arrays(names, units, time, signals) -> dict[str, np.ndarray]:
+    """The members of a result's .npz in their order: time, __signals__, __units__, then each
+    signal (`signals`: name -> values)."""
+    arrays = {"time": np.asarray(time, np.float64), "__signals__": np.array(list(names), dtype=str),
+              "__units__": np.array(json.dumps({k: units.get(k) for k in names}))}
+    arrays.update({k: np.asarray(signals[k], np.float64) for k in names})
+    return arrays
+
+
+def mat_content(path: Path, units, time, signals) -> dict:
+    """What scipy.io.savemat writes for a result: time, one struct per node (its fields in
+    the signals' order), units shaped the same, signals; UserError for a name MATLAB cannot
+    hold."""
+    nodes: dict[str, dict] = {}
+    shaped: dict[str, dict] = {}
+    for name, values in signals.items():
+        node, _, port = name.partition(".")
+        for part in (node, port):
+            if not _MAT_NAME.match(part) or part in _MAT_RESERVED:
+                raise UserError(f"{path}: signal {name!r}: {part!r} cannot be a MATLAB field name "
+                                f"(a letter first, at most 63 characters, not {', '.join(_MAT_RESERVED)})")
+        nodes.setdefault(node, {})[port] = np.asarray(values, np.float64)
+        shaped.setdefault(node, {})[port] = units.get(name) or "1"
+    return {"time": np.asarray(time, np.float64), **nodes, "units": shaped,
+            "signals": np.array(list(signals), dtype=object)}
+
+
+def _savez(f, arrays: dict[str, np.ndarray], data=None) -> None:
     """np.savez's file (an uncompressed zip of NAME.npy members, read by np.load), each
     contiguous array's bytes handed to the zip member as they lie in memory: np.savez copies
-    every array into a buffer first (format.write_array on a file that is not a real one)."""
+    every array into a buffer first (format.write_array on a file that is not a real one).
+    `data(member, name, a)` writes a 1-D array's bytes when given (default member.write)."""
     import zipfile
 
     from numpy.lib import format as npy
@@ -229,7 +252,23 @@ def _savez(f, arrays: dict[str, np.ndarray]) -> None:
                     npy.write_array(member, a, allow_pickle=False)
                 else:
                     npy.write_array_header_1_0(member, npy.header_data_from_array_1_0(a))
-                    member.write(a.data)
+                    if data is None:
+                        member.write(a.data)
+                    else:
+                        data(member, name, a)
+
+
+def compiled_row_formatter(ncols: int, chunk_rows: int):
+    """format(rows) -> the CSV text of a row-major block of rows, by the compiled engine's
+    writer (a plug-in), or None."""
+    from . import plugins
+
+    try:
+        engine = plugins.get(plugins.ENGINES, "compiled")
+    except plugins.PluginError:
+        return None
+    make = getattr(engine, "row_formatter", None)
+    return make(ncols, chunk_rows) if make is not None else None
 
 
 def _compiled_table_writer():

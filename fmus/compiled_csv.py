@@ -36,6 +36,9 @@ def library():
             fn.restype = ctypes.c_long
             fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_long, ctypes.c_long, ctypes.c_void_p,
                            ctypes.c_void_p]
+            fn = lib.cf_csv_rows
+            fn.restype = ctypes.c_long
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
         except (UserError, OSError, AttributeError):
             lib = None
         _LIB["lib"] = lib
@@ -73,3 +76,27 @@ def write_table(f, columns: list[np.ndarray], chunk_cells: int = CHUNK_CELLS) ->
         else:
             f.write(view[:size])
     return True
+
+
+class RowFormatter:
+    """The CSV text of row-major blocks of rows (n × columns float64, as a run hands them
+    over), one call per chunk of rows: the bytes write_table writes for those rows when the
+    chunk is one of its chunks (the caller cuts the rows where write_table does). The text
+    is in a buffer of this object's, valid until the next call; no library: None."""
+
+    def __init__(self, ncols: int, chunk_rows: int):
+        self.lib = library()
+        self.ncols = ncols
+        self.out = np.empty(max(chunk_rows, 1) * ncols * CELL, np.uint8)
+        self.view = memoryview(self.out)
+
+    def __call__(self, rows: np.ndarray):
+        if self.lib is None:
+            return None
+        rows = np.ascontiguousarray(rows, dtype=np.float64)
+        if rows.size * CELL > len(self.out):
+            raise ValueError("more rows than the formatter's chunk")
+        size = self.lib.cf_csv_rows(rows.ctypes.data, self.ncols, len(rows), _TABLE_PTRS, self.out.ctypes.data)
+        if size < 0:   # a value beyond 1e±280: floatfmt's text for this chunk
+            return floatfmt.format_table(rows)
+        return self.view[:size]

@@ -41,6 +41,14 @@ def write_table(f, columns) -> bool:
     return write(f, columns)
 
 
+def row_formatter(ncols: int, chunk_rows: int):
+    """The C text of row-major blocks of result rows (compiled_csv.RowFormatter), or None
+    without a compiler."""
+    from .compiled_csv import RowFormatter, library
+
+    return RowFormatter(ncols, chunk_rows) if library() is not None else None
+
+
 def native(node, step: float) -> bool:
     """Whether a run at `step` steps the diagram node in C (its block then is only read:
     parameters packed, ports located), so that runs may share the block."""
@@ -49,12 +57,13 @@ def native(node, step: float) -> bool:
 
 class _Engine:
     """The entry of crawlerfeed.engines: available() and simulate(), whether a node is run
-    in C (native), and the C writer of result tables (write_table)."""
+    in C (native), and the C writer of result tables (write_table, row_formatter)."""
 
     name = "compiled"
     available = staticmethod(available)
     simulate = staticmethod(simulate)
     write_table = staticmethod(write_table)
+    row_formatter = staticmethod(row_formatter)
     native = staticmethod(native)
 
 

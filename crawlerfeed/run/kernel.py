@@ -27,6 +27,7 @@ import time as _time
 
 import numpy as np
 
+from .. import result_stream
 from ..block import BlockError, StopRun
 from ..errors import UserError
 from ..interrupts import as_interrupted
@@ -66,7 +67,9 @@ class Rows:
 
     A Python strategy appends one tuple a row (``append``); a strategy with ``bulk = True``
     hands over whole blocks of rows as a 2-D float array (``block``), kept as they are and
-    joined once when the Result is made (no Python object per value)."""
+    joined once when the Result is made (no Python object per value). With a result file
+    being written as the run goes (crawlerfeed.result_stream) each block goes to it as well,
+    a Python strategy's rows as one block per chunk."""
 
     def __init__(self, strategy):
         self.strategy = strategy
@@ -80,6 +83,10 @@ class Rows:
         self.units = {s: diagram.port_unit(s) for s in strategy.record} | dict(extra)
         self.wall0 = _time.perf_counter()
         self.extra: dict = {}  # why a block ended the run early and normally (StopRun)
+        self.sink = result_stream.take()
+        if self.sink is not None:
+            exp = strategy.exp
+            self.sink.open(self.names, self.units, exp.steps // exp.record_every + 1)
 
     def block(self, data: np.ndarray) -> None:
         """Add the rows of `data` (n × (1 + columns), time first) after those so far."""
@@ -88,12 +95,16 @@ class Rows:
         self._flush()
         self.blocks.append(data)
         self._in_blocks += len(data)
+        if self.sink is not None:
+            self.sink.push(data)
 
     def _flush(self) -> None:
         if self.rows:
             self.blocks.append(np.array(self.rows, dtype=float).reshape(len(self.rows), len(self.names) + 1))
             self._in_blocks += len(self.rows)
             self.rows.clear()
+            if self.sink is not None:
+                self.sink.push(self.blocks[-1])
 
     def __len__(self) -> int:
         return self._in_blocks + len(self.rows)
@@ -121,7 +132,10 @@ class Rows:
         meta = {"steps": k, "stop": exp.start + k * exp.step, "step": exp.step, "master": exp.master,
                 "wall_s": _time.perf_counter() - self.wall0, "status": status, "diagram": str(s.diagram.path),
                 **s.meta(), **self.extra}
-        return Result(cols[0], {n: cols[j + 1] for j, n in enumerate(self.names)}, self.units, meta)
+        result = Result(cols[0], {n: cols[j + 1] for j, n in enumerate(self.names)}, self.units, meta)
+        if self.sink is not None:
+            self.sink.made(result)
+        return result
 
 
 def run(strategy, progress: bool = False, chunk: int = 5000) -> Result:
@@ -144,6 +158,8 @@ def run(strategy, progress: bool = False, chunk: int = 5000) -> Result:
         raise SimulationError(f"non-finite value {bad} at t = {t0:g} s (after initialisation); no rows are kept",
                               rows.result(0, "non-finite"))
     rows.append((t0,) + tuple(strategy.row()))
+    if rows.sink is not None:   # blocks of a few thousand steps: the file's tail is short
+        chunk = min(chunk, result_stream.STEPS)
     finished, interrupted, culprit = False, None, None
     try:
         k, bad = _advance(strategy, rows, progress, max(int(chunk), 1))
@@ -180,6 +196,8 @@ def _advance(strategy, rows: Rows, progress: bool, chunk: int) -> tuple[int, boo
                     k, rows.extra["reason"] = strategy.step_of(failed.error.t), str(failed.error)
                     break
                 raise _step_error(strategy, rows, failed) from None
+            if rows.sink is not None:
+                rows._flush()        # a Python strategy's rows of the chunk to the file
             if bar is not None:
                 bar.update(k - k_before)
     finally:

@@ -11,7 +11,8 @@
  *
  * cf_csv_chunk(cols, ncols, row0, nrows, tables, out) writes rows row0 … row0+nrows−1 of the
  * columns cols[0..ncols−1] into out (room for nrows·ncols·25 bytes) and returns the bytes
- * written, each row ended by '\n'.
+ * written, each row ended by '\n'. cf_csv_rows(rows, ncols, nrows, tables, out) does the same
+ * for a row-major block (row r, column j at rows[r·ncols + j]), as a run hands its rows over.
  */
 #include <math.h>
 #include <stdint.h>
@@ -98,13 +99,13 @@ static char *put_cell(char *o, double x, int64_t d, int e, int wide)
 }
 
 /* the chunk with `wide` exponents; -1: a value beyond 1e±280, -2: an exponent needs 3 digits */
-static long chunk(const double *const *cols, int ncols, long row0, long nrows, const double *const tables[4],
-                  int wide, char *out)
+static long chunk(const double *const *cols, const double *rows, int ncols, long row0, long nrows,
+                  const double *const tables[4], int wide, char *out)
 {
     char *o = out;
     for (long r = row0; r < row0 + nrows; r++) {
         for (int j = 0; j < ncols; j++) {
-            double x = cols[j][r], a = fabs(x);
+            double x = rows ? rows[r * ncols + j] : cols[j][r], a = fabs(x);
             if (a > 1e-280 && a < LIMIT) {
                 int e;
                 int64_t d = digits(a, &e, tables);
@@ -136,6 +137,14 @@ long cf_csv_chunk(const double *const *cols, int ncols, long row0, long nrows, c
 {
     if (QUADS[0] != '0')
         init_quads();
-    long n = chunk(cols, ncols, row0, nrows, tables, 0, out);
-    return n == -2 ? chunk(cols, ncols, row0, nrows, tables, 1, out) : n;
+    long n = chunk(cols, NULL, ncols, row0, nrows, tables, 0, out);
+    return n == -2 ? chunk(cols, NULL, ncols, row0, nrows, tables, 1, out) : n;
+}
+
+long cf_csv_rows(const double *rows, int ncols, long nrows, const double *const tables[4], char *out)
+{
+    if (QUADS[0] != '0')
+        init_quads();
+    long n = chunk(NULL, rows, ncols, 0, nrows, tables, 0, out);
+    return n == -2 ? chunk(NULL, rows, ncols, 0, nrows, tables, 1, out) : n;
 }
