@@ -217,7 +217,7 @@ class _Csv:
         self.c = compiled_row_formatter(width, self.chunk_rows)
         self.stage = np.empty((self.chunk_rows, width))
         self.fill = 0
-        self.f = open(s._tmp, "wb", buffering=0)
+        self.f = open(s._tmp, "r+b", buffering=0)   # not "wb" (crawlerfeed.results)
         self.f.write((",".join(result_header(s.names, s.units)) + "\n").encode("utf-8"))
 
     def _emit(self, rows: np.ndarray) -> None:
@@ -294,8 +294,9 @@ class _Columns:
         pass
 
     def feed(self, block: np.ndarray) -> None:
+        cols = np.ascontiguousarray(block.T)   # one copy: each column's rows contiguous
         for k, (j, offset) in enumerate(self.at):
-            col = np.ascontiguousarray(block[:, j])
+            col = cols[j]
             view, at = memoryview(col).cast("B"), offset + 8 * self.row
             while len(view):
                 n = os.pwrite(self.fd, view, at)

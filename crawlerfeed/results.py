@@ -11,7 +11,11 @@
   the names in order.
 
 Files are written to a temporary name and renamed, so a result file is complete or absent,
-never half-written.
+never half-written. The temporary file, created empty, is opened without truncating it
+("r+b", not "wb"): on ext4 a file truncated and then written is flushed to disk when it is
+closed (auto_da_alloc), which cost 6-9 ms for a 43 MB CSV. (Renaming it over an existing
+result flushes it the same way: that safety is kept.) crawlerfeed.result_stream writes the
+same files while the run computes them.
 """
 
 from __future__ import annotations
@@ -124,7 +128,7 @@ class Result:
         path = Path(path)
         header = result_header(self.signals, self.units)
         columns = [self.time] + [self.signals[k] for k in self.signals]
-        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        with atomic_path(path) as tmp, open(tmp, "r+b") as f:
             f.write((",".join(header) + "\n").encode("utf-8"))
             compiled = _compiled_table_writer()
             if compiled is None or not compiled(f, columns):
@@ -161,7 +165,7 @@ class Result:
     def to_npz(self, path: str | Path) -> Path:
         path = Path(path)
         arrays = npz_arrays(self.names, self.units, self.time, self.signals)
-        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        with atomic_path(path) as tmp, open(tmp, "r+b") as f:
             _savez(f, arrays)
         return path
 
@@ -181,7 +185,7 @@ class Result:
 
         path = Path(path)
         content = mat_content(path, self.units, self.time, self.signals)
-        with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        with atomic_path(path) as tmp, open(tmp, "r+b") as f:
             savemat(f, content, oned_as="column", long_field_names=True)
         return path
 
