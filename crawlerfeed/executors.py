@@ -101,6 +101,11 @@ class DaskExecutor(Executor):
     def submit(self, fn, /, *args, **kwargs) -> Future:
         return self._executor.submit(single_threaded, fn, args, kwargs)
 
+    def warm(self, fn) -> None:
+        """fn() once on every worker now (imports a fresh worker needs), not waited for."""
+        self._warming = [self.client.submit(fn, workers=[address], allow_other_workers=False, pure=False)
+                         for address in self.client.scheduler_info().get("workers", {})]   # kept: not cancelled
+
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         if self.client.status == "closed":
             return

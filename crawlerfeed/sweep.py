@@ -89,8 +89,14 @@ def run_point(task: PointTask) -> dict:
             "values": values, "units": units}
 
 
-def run_points(tasks: tuple) -> list[dict]:
-    """run_point of each task in turn: one executor task for several points (top-level)."""
+def run_points(tasks: tuple, base: tuple | None = None) -> list[dict]:
+    """run_point of each task in turn: one executor task for several points (top-level);
+    `base`: the study's base spec and shared blocks from the process that planned the
+    study (sweep_points.payload), so that a worker does not read the diagram itself."""
+    if base is not None:
+        from .sweep_points import install
+
+        install(base)
     return [run_point(t) for t in tasks]
 
 
@@ -198,21 +204,17 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     pending: dict = {}
     run = f"{study.fingerprint}-{os.getpid()}-{time.time_ns()}"   # this run of the study
     slots = getattr(executor, "slots", 1)   # a cluster's: asked again every second (it may grow)
-    size = batch_size(len(todo), slots)
-    asked = time.perf_counter()
-    batches = iter([todo[j:j + size] for j in range(0, len(todo), size)])
-    if todo and getattr(executor, "forks", False):
-        from .compiled import default_engine
-        from .sweep_points import prime
-
-        prime(study.task(todo[0], run), default_engine())
     try:
+        todo, shipped = _prepare(study, todo, run, executor, collect)
+        size = batch_size(len(todo), slots)
+        asked = time.perf_counter()
+        batches = iter([todo[j:j + size] for j in range(0, len(todo), size)])
         while True:
             if time.perf_counter() - asked > 1.0:
                 slots, asked = getattr(executor, "slots", 1), time.perf_counter()
             window = max(2, 4 * slots)
             for batch in batches:
-                pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch))] = batch
+                pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch), shipped)] = batch
                 if len(pending) >= window:
                     break
             if not pending:
@@ -234,6 +236,36 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     return {"points": len(keys), "computed": len(todo), "skipped": len(keys) - len(todo), "failed": failed,
             "out": str(out), "wall_s": time.perf_counter() - wall0,
             "executor": getattr(executor, "where", type(executor).__name__), "slots": getattr(executor, "slots", 1)}
+
+
+def _prepare(study: Study, todo: list[int], run: str, executor, collect) -> tuple[list[int], tuple | None]:
+    """What the workers should not each do again, done once here: (the points left, the base
+    to ship with each task or None).
+
+    - A pool that forks its workers (at its first task): the first point runs here first,
+      so that the workers are forked with the base spec, its shared blocks, the engine's
+      library for the diagram and every module a point needs, and compute from their first
+      point on (its result is the table's row; serially it would be computed the same way).
+    - Any other executor with workers of their own (a Dask cluster, a spawned pool): they
+      are told to import what a point needs (``warm``, while the base is read here), and
+      the base spec and shared blocks read here travel with each task (sweep_points.payload):
+      each worker skips reading and planning the diagram (≈ 50 ms for the single drive)."""
+    from .compiled import default_engine
+    from .sweep_points import payload, prime, warm
+
+    if not todo or getattr(executor, "where", "serial") == "serial":
+        return todo, None
+    if getattr(executor, "forks", False):
+        from .executors import SerialExecutor
+
+        first = todo[0]
+        collect(SerialExecutor().submit(run_points, (study.task(first, run),)), [first])
+        return todo[1:], None
+    warmer = getattr(executor, "warm", None)
+    if warmer is not None:
+        warmer(warm)
+    task = study.task(todo[0], run)
+    return todo, payload(task) if prime(task, default_engine()) else None
 
 
 def _row(study: Study, i: int, key: str, res: dict) -> dict:

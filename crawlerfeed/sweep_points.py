@@ -113,18 +113,55 @@ def point_spec(run: str, path: str, sets: tuple, experiment: tuple, varied: tupl
     return replace(spec, components=components)
 
 
-def prime(task, engine: str) -> None:
-    """Load the base spec and the shared blocks of `task`'s study run in this process, before
-    a pool forks its workers from it: each worker then starts with them (40-60 ms a worker
-    less at its first point). A point that cannot take this way primes nothing."""
+def prime(task, engine: str) -> bool:
+    """Load the base spec and the shared blocks of `task`'s study run in this process: before
+    a pool forks its workers from it, each worker then starts with them (40-60 ms a worker
+    less at its first point), and they are what ``payload`` ships to a cluster's workers.
+    A point that cannot take this way primes nothing (False)."""
     from .errors import UserError
 
     try:
         spec = point_spec(task.run, task.path, task.sets, task.experiment, task.varied)
         if spec is not None:
             point_diagram(task.run, task.path, task.sets, task.experiment, spec, task.varied, engine)
+            return True
     except UserError:
         pass   # the point reports it where it runs
+    return False
+
+
+def payload(task) -> tuple | None:
+    """(key, base spec, shared blocks or None) of `task`'s study run as primed here, for
+    ``install`` in a worker that did not fork from it (a Dask worker): the diagram read and
+    planned once for the study instead of once per worker (unpickling it: < 1 ms, reading
+    the single drive's YAML and planning it: ≈ 50 ms). None when it is not primed."""
+    key = (task.run, task.path, task.sets, task.experiment)
+    entry = _BASES.get(key)
+    if entry is None:
+        return None
+    return key, entry[0], entry[1]
+
+
+def install(shipped: tuple | None) -> None:
+    """The base of a study run as ``payload`` made it, unless this process has it."""
+    if shipped is None:
+        return
+    key, spec, blocks = shipped
+    if key not in _BASES:
+        if len(_BASES) >= _MAX_BASES:
+            _BASES.clear()
+        _BASES[key] = [spec, blocks]
+
+
+def warm() -> None:
+    """What a fresh worker imports for its first point (the engines, the sweep's modules, the
+    BLAS controller), done while the study's base is being read (a task of its own)."""
+    from . import sweep  # noqa: F401
+    from .blas import controller
+    from .compiled import default_engine
+
+    default_engine()
+    controller()
 
 
 def clear() -> None:
