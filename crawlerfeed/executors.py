@@ -101,6 +101,11 @@ class DaskExecutor(Executor):
     def submit(self, fn, /, *args, **kwargs) -> Future:
         return self._executor.submit(single_threaded, fn, args, kwargs)
 
+    def share(self, obj):
+        """`obj` sent to the cluster once (a Future that tasks take as an argument: it goes to one
+        worker, the others fetch it from there when their first task needs it)."""
+        return self.client.scatter(obj, broadcast=False, hash=False)
+
     def warm(self, fn) -> None:
         """fn() once on every worker now (imports a fresh worker needs), not waited for."""
         self._warming = [self.client.submit(fn, workers=[address], allow_other_workers=False, pure=False)

@@ -11,9 +11,13 @@ chosen metrics of each (crawlerfeed.sweep_metrics) in one results table
   (diagram file, --set, experiment options, varied parameter names, metrics); resuming a
   table of another study is refused.
 - **Batched**: on a pool or a cluster, an executor task runs several points in turn
-  (``batch_size``: about 4 tasks per slot, at most 16 points), so that scheduling a task
-  (5-13 ms on Dask) does not cost as much as a compiled point (10-15 ms); an interrupted
-  worker loses the points of its unfinished task, which the next run computes.
+  (``batches``: long tasks first, single points last, at most 16 points), so that
+  scheduling a task (3-13 ms on Dask) does not cost as much as a compiled point (4-15 ms)
+  and the slots finish together; an interrupted worker loses the points of its unfinished
+  task, which the next run computes.
+- **Read once**: the diagram is read and planned once per study run in the process that
+  runs the study; a pool forked from it inherits that, a cluster's workers are sent it
+  (``_prepare``).
 - A run that fails (non-finite, a block's error) or a point the diagram rejects is a row
   with status 'failed' or 'invalid' and the message; its metrics are empty. A metric that
   cannot be computed on a run (no sample in its window, a plug-in's refusal such as a run too
@@ -101,16 +105,27 @@ def run_points(tasks: tuple, base: tuple | None = None) -> list[dict]:
 
 
 MAX_BATCH = 16        # points in one executor task at most (what Ctrl-C on a worker can lose)
-TASKS_PER_SLOT = 4    # executor tasks per slot at least, so that the slots finish together
+TASKS_PER_SLOT = 4    # a task takes about 1/(TASKS_PER_SLOT · slots) of the points left
 
 
-def batch_size(points: int, slots: int) -> int:
-    """Points per executor task: one in a single slot; else enough that each slot gets about
-    TASKS_PER_SLOT tasks (a Dask task costs 5-13 ms to schedule, a compiled point 10-15 ms),
-    at most MAX_BATCH."""
+def batches(todo: list[int], slots: int, guided: bool = True) -> list[list[int]]:
+    """The points of each executor task, in order: one a task in a single slot. Else, on a
+    pool (`guided`, a task costs ≈ 0.3 ms) each task takes about 1/(TASKS_PER_SLOT · slots)
+    of the points not yet given out (at least one), so that the last tasks are single points
+    and the slots finish together (39 points on 2 slots: 4, 4, 3, 3, 3, 2, 2, 2, 2, then
+    single points); on a cluster (a Dask task costs 3-13 ms to schedule and report, a
+    compiled point 4-15 ms) about TASKS_PER_SLOT equal tasks per slot. At most MAX_BATCH."""
     if slots <= 1:
-        return 1
-    return max(1, min(MAX_BATCH, -(-points // (TASKS_PER_SLOT * slots))))
+        return [[i] for i in todo]
+    if not guided:
+        size = max(1, min(MAX_BATCH, -(-len(todo) // (TASKS_PER_SLOT * slots))))
+        return [todo[j:j + size] for j in range(0, len(todo), size)]
+    out, at = [], 0
+    while at < len(todo):
+        size = max(1, min(MAX_BATCH, (len(todo) - at) // (TASKS_PER_SLOT * slots)))
+        out.append(todo[at:at + size])
+        at += size
+    return out
 
 
 @dataclass
@@ -206,14 +221,13 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     slots = getattr(executor, "slots", 1)   # a cluster's: asked again every second (it may grow)
     try:
         todo, shipped = _prepare(study, todo, run, executor, collect)
-        size = batch_size(len(todo), slots)
         asked = time.perf_counter()
-        batches = iter([todo[j:j + size] for j in range(0, len(todo), size)])
+        tasks = iter(batches(todo, slots, guided=getattr(executor, "where", "") == "pool"))
         while True:
             if time.perf_counter() - asked > 1.0:
                 slots, asked = getattr(executor, "slots", 1), time.perf_counter()
             window = max(2, 4 * slots)
-            for batch in batches:
+            for batch in tasks:
                 pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch), shipped)] = batch
                 if len(pending) >= window:
                     break
@@ -265,7 +279,10 @@ def _prepare(study: Study, todo: list[int], run: str, executor, collect) -> tupl
     if warmer is not None:
         warmer(warm)
     task = study.task(todo[0], run)
-    return todo, payload(task) if prime(task, default_engine()) else None
+    if not prime(task, default_engine()):
+        return todo, None
+    share = getattr(executor, "share", None)   # sent to each worker once, not with every task
+    return todo, share(payload(task)) if share is not None else payload(task)
 
 
 def _row(study: Study, i: int, key: str, res: dict) -> dict:
