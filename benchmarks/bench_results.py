@@ -17,7 +17,11 @@ written as the rows come, the file complete when it returns; its cost is
 ratio minus one. The streamed files are checked byte-identical to Result.write's (.mat
 but for the creation time in its header).
 
-    python benchmarks/bench_results.py [--rounds R] [--stop S] [--engine compiled|python]
+Every side writes a new file (the previous one is removed before the timing); with
+--replace each replaces the file of the round before, which on ext4 also flushes the new
+file to disk at the rename (auto_da_alloc, a safety the writers keep).
+
+    python benchmarks/bench_results.py [--rounds R] [--stop S] [--engine compiled|python] [--replace]
 """
 
 from __future__ import annotations
@@ -56,10 +60,14 @@ def pyarrow_csv(result, path: Path) -> None:
     pacsv.write_csv(table, str(path))
 
 
+REPLACE = [False]
+
+
 def streamed(spec, engine, h, path: Path):
     """One run whose table streams to `path` (the side is timed whole: run and file)."""
     def run():
-        path.unlink(missing_ok=True)   # replacing a file frees its pages: not the writer's cost
+        if not REPLACE[0]:
+            path.unlink(missing_ok=True)   # a new file (see the module's docstring)
         t0 = time.perf_counter()
         with streaming(ResultStream(path)) as stream:
             result = simulate(spec, engine=engine, output_interval=h)
@@ -72,7 +80,8 @@ def streamed(spec, engine, h, path: Path):
 
 def timed(fn, path: Path):
     def run():
-        path.unlink(missing_ok=True)   # replacing a file frees its pages: not the writer's cost
+        if not REPLACE[0]:
+            path.unlink(missing_ok=True)   # a new file (see the module's docstring)
         t0 = time.perf_counter()
         fn()
         return time.perf_counter() - t0
@@ -85,7 +94,9 @@ def main() -> None:
     ap.add_argument("--stop", type=float, default=20.0, help="simulated seconds (default 20)")
     ap.add_argument("--engine", default="compiled", choices=("compiled", "python"))
     ap.add_argument("--diagram", default=str(DIAGRAM))
+    ap.add_argument("--replace", action="store_true", help="each write replaces the file of the round before")
     args = ap.parse_args()
+    REPLACE[0] = args.replace
     spec = load_spec(args.diagram, experiment={"stop": args.stop})
     h = spec.experiment.step
     result = simulate(spec, engine=args.engine, output_interval=h)
