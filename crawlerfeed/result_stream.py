@@ -97,9 +97,14 @@ class ResultStream:
         self.names = list(names)
         self.units = {n: units.get(n) if units.get(n) is not None else self._fill.get(n) for n in self.names}
         self.expected = int(rows)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".part" + self.path.suffix,
-                                   dir=self.path.parent)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".part" + self.path.suffix,
+                                       dir=self.path.parent)
+        except OSError as exc:     # the folder went away or filled up since it was checked
+            from .results import write_error
+
+            raise write_error(self.path, exc) from None
         os.close(fd)
         self._tmp = Path(tmp)
         self._thread = threading.Thread(target=self._work, name="crawlerfeed-result-writer", daemon=True)

@@ -53,6 +53,9 @@ def test_the_streamed_file_is_the_one_written_after_the_run(tmp_path, ext, engin
     assert stream.streamed and len(result.time) == 601
     assert _bytes(tmp_path / f"s{ext}") == _bytes(result.write(tmp_path / f"after{ext}"))
     assert not list(tmp_path.glob("*.part*"))
+    # the run that streams (its rows handed over in shorter chunks) is the run that does not
+    plain = simulate(spec, engine=engine).write(tmp_path / f"plain{ext}")
+    assert _bytes(plain) == _bytes(tmp_path / f"s{ext}")
 
 
 BLOWUP = """
@@ -147,6 +150,16 @@ def test_a_write_error_is_a_located_user_error_and_leaves_no_file(tmp_path, caps
     assert rc == 2 and f"{out}: cannot write the result table (File too large)" in err, err
     assert "Traceback" not in err and "internal error" not in err
     assert list(out.parent.iterdir()) == []
+
+
+def test_a_folder_gone_before_the_run_starts_is_a_located_error(tmp_path):
+    out = tmp_path / "gone" / "r.csv"
+    out.parent.mkdir()
+    stream = ResultStream(out)
+    out.parent.rmdir()
+    (tmp_path / "gone").write_text("now a file")      # the folder cannot be made again
+    with pytest.raises(UserError, match=r"r\.csv: cannot write the result table"):
+        stream.open(["a.x"], {}, 10)
 
 
 def test_the_post_run_writer_reports_a_write_error_the_same_way(tmp_path, small_file_limit):
