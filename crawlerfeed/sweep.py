@@ -11,9 +11,13 @@ chosen metrics of each (crawlerfeed.sweep_metrics) in one results table
   (diagram file, --set, experiment options, varied parameter names, metrics); resuming a
   table of another study is refused.
 - **Batched**: on a pool or a cluster, an executor task runs several points in turn
-  (``batch_size``: about 4 tasks per slot, at most 16 points), so that scheduling a task
-  (5-13 ms on Dask) does not cost as much as a compiled point (10-15 ms); an interrupted
-  worker loses the points of its unfinished task, which the next run computes.
+  (``batches``: long tasks first, single points last, at most 16 points), so that
+  scheduling a task (3-13 ms on Dask) does not cost as much as a compiled point (4-15 ms)
+  and the slots finish together; an interrupted worker loses the points of its unfinished
+  task, which the next run computes.
+- **Read once**: the diagram is read and planned once per study run in the process that
+  runs the study; a pool forked from it inherits that, a cluster's workers are sent it
+  (``_prepare``).
 - A run that fails (non-finite, a block's error) or a point the diagram rejects is a row
   with status 'failed' or 'invalid' and the message; its metrics are empty. A metric that
   cannot be computed on a run (no sample in its window, a plug-in's refusal such as a run too
@@ -89,22 +93,39 @@ def run_point(task: PointTask) -> dict:
             "values": values, "units": units}
 
 
-def run_points(tasks: tuple) -> list[dict]:
-    """run_point of each task in turn: one executor task for several points (top-level)."""
+def run_points(tasks: tuple, base: tuple | None = None) -> list[dict]:
+    """run_point of each task in turn: one executor task for several points (top-level);
+    `base`: the study's base spec and shared blocks from the process that planned the
+    study (sweep_points.payload), so that a worker does not read the diagram itself."""
+    if base is not None:
+        from .sweep_points import install
+
+        install(base)
     return [run_point(t) for t in tasks]
 
 
 MAX_BATCH = 16        # points in one executor task at most (what Ctrl-C on a worker can lose)
-TASKS_PER_SLOT = 4    # executor tasks per slot at least, so that the slots finish together
+TASKS_PER_SLOT = 4    # a task takes about 1/(TASKS_PER_SLOT · slots) of the points left
 
 
-def batch_size(points: int, slots: int) -> int:
-    """Points per executor task: one in a single slot; else enough that each slot gets about
-    TASKS_PER_SLOT tasks (a Dask task costs 5-13 ms to schedule, a compiled point 10-15 ms),
-    at most MAX_BATCH."""
+def batches(todo: list[int], slots: int, guided: bool = True) -> list[list[int]]:
+    """The points of each executor task, in order: one a task in a single slot. Else, on a
+    pool (`guided`, a task costs ≈ 0.3 ms) each task takes about 1/(TASKS_PER_SLOT · slots)
+    of the points not yet given out (at least one), so that the last tasks are single points
+    and the slots finish together (39 points on 2 slots: 4, 4, 3, 3, 3, 2, 2, 2, 2, then
+    single points); on a cluster (a Dask task costs 3-13 ms to schedule and report, a
+    compiled point 4-15 ms) about TASKS_PER_SLOT equal tasks per slot. At most MAX_BATCH."""
     if slots <= 1:
-        return 1
-    return max(1, min(MAX_BATCH, -(-points // (TASKS_PER_SLOT * slots))))
+        return [[i] for i in todo]
+    if not guided:
+        size = max(1, min(MAX_BATCH, -(-len(todo) // (TASKS_PER_SLOT * slots))))
+        return [todo[j:j + size] for j in range(0, len(todo), size)]
+    out, at = [], 0
+    while at < len(todo):
+        size = max(1, min(MAX_BATCH, (len(todo) - at) // (TASKS_PER_SLOT * slots)))
+        out.append(todo[at:at + size])
+        at += size
+    return out
 
 
 @dataclass
@@ -198,21 +219,16 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     pending: dict = {}
     run = f"{study.fingerprint}-{os.getpid()}-{time.time_ns()}"   # this run of the study
     slots = getattr(executor, "slots", 1)   # a cluster's: asked again every second (it may grow)
-    size = batch_size(len(todo), slots)
-    asked = time.perf_counter()
-    batches = iter([todo[j:j + size] for j in range(0, len(todo), size)])
-    if todo and getattr(executor, "forks", False):
-        from .compiled import default_engine
-        from .sweep_points import prime
-
-        prime(study.task(todo[0], run), default_engine())
     try:
+        todo, shipped = _prepare(study, todo, run, executor, collect)
+        asked = time.perf_counter()
+        tasks = iter(batches(todo, slots, guided=getattr(executor, "where", "") == "pool"))
         while True:
             if time.perf_counter() - asked > 1.0:
                 slots, asked = getattr(executor, "slots", 1), time.perf_counter()
             window = max(2, 4 * slots)
-            for batch in batches:
-                pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch))] = batch
+            for batch in tasks:
+                pending[executor.submit(run_points, tuple(study.task(i, run) for i in batch), shipped)] = batch
                 if len(pending) >= window:
                     break
             if not pending:
@@ -234,6 +250,39 @@ def run_study(study: Study, out: str | Path, executor, progress: bool = False, o
     return {"points": len(keys), "computed": len(todo), "skipped": len(keys) - len(todo), "failed": failed,
             "out": str(out), "wall_s": time.perf_counter() - wall0,
             "executor": getattr(executor, "where", type(executor).__name__), "slots": getattr(executor, "slots", 1)}
+
+
+def _prepare(study: Study, todo: list[int], run: str, executor, collect) -> tuple[list[int], tuple | None]:
+    """What the workers should not each do again, done once here: (the points left, the base
+    to ship with each task or None).
+
+    - A pool that forks its workers (at its first task): the first point runs here first,
+      so that the workers are forked with the base spec, its shared blocks, the engine's
+      library for the diagram and every module a point needs, and compute from their first
+      point on (its result is the table's row; serially it would be computed the same way).
+    - Any other executor with workers of their own (a Dask cluster, a spawned pool): they
+      are told to import what a point needs (``warm``, while the base is read here), and
+      the base spec and shared blocks read here travel with each task (sweep_points.payload):
+      each worker skips reading and planning the diagram (≈ 50 ms for the single drive)."""
+    from .compiled import default_engine
+    from .sweep_points import payload, prime, warm
+
+    if not todo or getattr(executor, "where", "serial") == "serial":
+        return todo, None
+    if getattr(executor, "forks", False):
+        from .executors import SerialExecutor
+
+        first = todo[0]
+        collect(SerialExecutor().submit(run_points, (study.task(first, run),)), [first])
+        return todo[1:], None
+    warmer = getattr(executor, "warm", None)
+    if warmer is not None:
+        warmer(warm)
+    task = study.task(todo[0], run)
+    if not prime(task, default_engine()):
+        return todo, None
+    share = getattr(executor, "share", None)   # sent to each worker once, not with every task
+    return todo, share(payload(task)) if share is not None else payload(task)
 
 
 def _row(study: Study, i: int, key: str, res: dict) -> dict:
