@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import Iterator
 
 
-def _umask() -> int:
+def umask() -> int:
+    """The process's umask (os.umask can only be read by setting it, so it is set back)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -24,7 +25,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     with _deferred(path) as tmp:
         yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, path)
 
 
@@ -36,7 +37,7 @@ def write_text_files(files: dict[Path, str]) -> None:
             tmp = stack.enter_context(_deferred(path))
             tmp.write_text(text, encoding="utf-8")
             tmps.append((tmp, path))
-        mode = 0o666 & ~_umask()
+        mode = 0o666 & ~umask()
         for tmp, path in tmps:
             os.chmod(tmp, mode)
             os.replace(tmp, path)

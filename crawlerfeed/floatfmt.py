@@ -158,10 +158,10 @@ def write_table(f, data: np.ndarray, chunk_cells: int = 1 << 13) -> None:
         return
     chunk_rows = max(1, chunk_cells // cols)
     for r0 in range(0, rows, chunk_rows):
-        f.write(_chunk(data[r0:r0 + chunk_rows]))
+        f.write(csv_chunk(data[r0:r0 + chunk_rows]))
 
 
-def _chunk(block: np.ndarray) -> bytes:
+def csv_chunk(block: np.ndarray) -> bytes:
     cells = format_cells(block.reshape(-1), sep=ord(","))
     cells.reshape(block.shape[0], -1)[:, -1] = ord("\n")
     if _padded(block):

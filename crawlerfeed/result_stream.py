@@ -140,9 +140,9 @@ class ResultStream:
         if not (self._usable and self._holds(result)):
             self._remove()
             return result.write(self.path)
-        from .atomic import _umask
+        from .atomic import umask
 
-        os.chmod(self._tmp, 0o666 & ~_umask())
+        os.chmod(self._tmp, 0o666 & ~umask())
         os.replace(self._tmp, self.path)
         self._tmp = None
         self.streamed = True
@@ -228,9 +228,9 @@ class _Csv:
     def _emit(self, rows: np.ndarray) -> None:
         text = self.c(rows) if self.c is not None else None
         if text is None:
-            from .floatfmt import _chunk
+            from .floatfmt import csv_chunk
 
-            text = _chunk(rows)
+            text = csv_chunk(rows)
         view = memoryview(text)
         while len(view):                 # a raw file may take less than asked
             view = view[self.f.write(view):]
@@ -322,7 +322,7 @@ class _Npz(_Columns):
     def __init__(self, s: ResultStream):
         from numpy.lib import format as npy
 
-        from .results import _savez, npz_arrays
+        from .results import savez, npz_arrays
 
         n = s.expected
         if n < MIN_ROWS:
@@ -341,7 +341,7 @@ class _Npz(_Columns):
 
         with open(s._tmp, "r+b") as f:
             holes = _Holes(f, lambda size: skip[0])
-            _savez(holes, arrays, data)
+            savez(holes, arrays, data)
         import io
 
         head = io.BytesIO()

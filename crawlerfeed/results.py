@@ -166,7 +166,7 @@ class Result:
         path = Path(path)
         arrays = npz_arrays(self.names, self.units, self.time, self.signals)
         with atomic_path(path) as tmp, open(tmp, "r+b") as f:
-            _savez(f, arrays)
+            savez(f, arrays)
         return path
 
     @classmethod
@@ -240,7 +240,7 @@ def mat_content(path: Path, units, time, signals) -> dict:
             "signals": np.array(list(signals), dtype=object)}
 
 
-def _savez(f, arrays: dict[str, np.ndarray], data=None) -> None:
+def savez(f, arrays: dict[str, np.ndarray], data=None) -> None:
     """np.savez's file (an uncompressed zip of NAME.npy members, read by np.load), each
     contiguous array's bytes handed to the zip member as they lie in memory: np.savez copies
     every array into a buffer first (format.write_array on a file that is not a real one).

@@ -265,7 +265,7 @@ def _prepare(study: Study, todo: list[int], run: str, executor, collect) -> tupl
       the base spec and shared blocks read here travel with each task (sweep_points.payload):
       each worker skips reading and planning the diagram (≈ 50 ms for the single drive)."""
     from .compiled import default_engine
-    from .sweep_points import payload, prime, warm
+    from .sweep_points import payload, prime
 
     if not todo or getattr(executor, "where", "serial") == "serial":
         return todo, None
@@ -277,7 +277,7 @@ def _prepare(study: Study, todo: list[int], run: str, executor, collect) -> tupl
         return todo[1:], None
     warmer = getattr(executor, "warm", None)
     if warmer is not None:
-        warmer(warm)
+        warmer(warm_worker)
     task = study.task(todo[0], run)
     if not prime(task, default_engine()):
         return todo, None
@@ -317,3 +317,14 @@ def _bar(total: int, enabled: bool):
     from tqdm import tqdm
 
     return tqdm(total=total, unit="point", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+
+
+def warm_worker() -> None:
+    """What a fresh worker imports for its first point, done while the study's base is being
+    read (a task of its own): the sweep's modules (unpickling this function imports them), the
+    engines and the BLAS controller."""
+    from .blas import controller
+    from .compiled import default_engine
+
+    default_engine()
+    controller()

@@ -153,17 +153,6 @@ def install(shipped: tuple | None) -> None:
         _BASES[key] = [spec, blocks]
 
 
-def warm() -> None:
-    """What a fresh worker imports for its first point (the engines, the sweep's modules, the
-    BLAS controller), done while the study's base is being read (a task of its own)."""
-    from . import sweep  # noqa: F401
-    from .blas import controller
-    from .compiled import default_engine
-
-    default_engine()
-    controller()
-
-
 def clear() -> None:
     """Forget the base specs (tests)."""
     _BASES.clear()
