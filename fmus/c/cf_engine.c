@@ -103,17 +103,23 @@ CFE_API void cfe_read(const cf_instance *c, int count, const int *node, const in
     read_ports(c, count, node, kind, index, values);
 }
 
-/* Steps from k to kend (t_k = t0 + k h); a row every `every` steps at rows + *nrows (nrec + 1
- * doubles each: time, then node input (rkind 0) or output (1) rindex of node rnode).
- * Returns the steps done: kend, or the step during which the run stopped (*status). */
-CFE_API long cfe_run(cf_instance *c, long k, long kend, long every, double t0, double h, int nrec,
-                     const int *rnode, const int *rkind, const int *rindex, double *rows, long *nrows,
-                     int *status) {
+/* one base step of a way of stepping (the plain master, or cf_explicit.c's coupling) */
+typedef int (*cfe_stepper)(void *ctx, long k, double t, double h);
+
+static int plain_step(void *ctx, long k, double t, double h) {
+    (void)k;
+    return master_step(ctx, t, h);
+}
+
+/* The loop of cfe_run with `step` taking each step (ctx: its state); shared by the strategies. */
+static long run_rows(cf_instance *c, cfe_stepper step, void *ctx, long k, long kend, long every, double t0,
+                     double h, int nrec, const int *rnode, const int *rkind, const int *rindex, double *rows,
+                     long *nrows, int *status) {
     long n = *nrows;
     *status = CFE_OK;
     while (k < kend) {
         const double t = t0 + (double)k * h;
-        int st = master_step(c, t, h);
+        int st = step(ctx, k, t, h);
         if (st != ST_OK) { *status = classify(c, st); break; }
         k++;
         if (k % every == 0) {
@@ -125,6 +131,15 @@ CFE_API long cfe_run(cf_instance *c, long k, long kend, long every, double t0, d
     c->time = t0 + (double)k * h;
     *nrows = n;
     return k;
+}
+
+/* Steps from k to kend (t_k = t0 + k h); a row every `every` steps at rows + *nrows (nrec + 1
+ * doubles each: time, then node input (rkind 0) or output (1) rindex of node rnode).
+ * Returns the steps done: kend, or the step during which the run stopped (*status). */
+CFE_API long cfe_run(cf_instance *c, long k, long kend, long every, double t0, double h, int nrec,
+                     const int *rnode, const int *rkind, const int *rindex, double *rows, long *nrows,
+                     int *status) {
+    return run_rows(c, plain_step, c, k, kend, every, t0, h, nrec, rnode, rkind, rindex, rows, nrows, status);
 }
 
 /* One call of a compiled part stepped by the Python master: the part's inputs (node inputs

@@ -195,25 +195,14 @@ CFE_API void cfx_start(cfx *x) {
     }
 }
 
+static int cfx_step(void *ctx, long k, double t, double h) {
+    cfx *x = ctx;
+    return x->jacobi ? cfx_jacobi(x, k, t, h) : cfx_gauss_seidel(x, k, t, h);
+}
+
 /* Steps k -> kend (t_k = t0 + k h) with rows as cfe_run; returns the steps done (kend, or
  * the step during which the run stopped, *status saying why). */
 CFE_API long cfx_run(cfx *x, long k, long kend, long every, double t0, double h, int nrec, const int *rnode,
                      const int *rkind, const int *rindex, double *rows, long *nrows, int *status) {
-    cf_instance *c = x->c;
-    long n = *nrows;
-    *status = CFE_OK;
-    while (k < kend) {
-        const double t = t0 + (double)k * h;
-        int st = x->jacobi ? cfx_jacobi(x, k, t, h) : cfx_gauss_seidel(x, k, t, h);
-        if (st != ST_OK) { *status = classify(c, st); break; }
-        k++;
-        if (k % every == 0) {
-            double *row = rows + n++ * (nrec + 1);
-            row[0] = t0 + (double)k * h;
-            read_ports(c, nrec, rnode, rkind, rindex, row + 1);
-        }
-    }
-    c->time = t0 + (double)k * h;
-    *nrows = n;
-    return k;
+    return run_rows(x->c, cfx_step, x, k, kend, every, t0, h, nrec, rnode, rkind, rindex, rows, nrows, status);
 }
