@@ -97,14 +97,16 @@ def _solve(rhs, x0, t_eval, t1: float, method, watch, **options):
     watch sees each one: (states at t_eval, solver counts). SolverError -> UserError."""
     import scipy.integrate
 
-    solver = getattr(scipy.integrate, method)(rhs, t_eval[0], x0, t1, **options)
     rows: list[np.ndarray] = []
-    k = 0
+    k, solver = 0, None
 
     def counts():
+        if solver is None:
+            return {}
         return {"nfev": int(solver.nfev), "njev": int(solver.njev), "nlu": int(solver.nlu)}
 
-    try:
+    try:  # the limit can strike in the solver's set-up too (its first step size calls rhs)
+        solver = getattr(scipy.integrate, method)(rhs, t_eval[0], x0, t1, **options)
         while solver.status == "running":
             message = solver.step()
             if solver.status == "failed":

@@ -209,10 +209,14 @@ def run_case(case, work: Path, fmus: dict[str, Path], cc_cache: Path, server: so
         if case.interrupt is not None:
             sig, cpu, delay = case.interrupt
             _wait_for_cpu(proc, cpu)
-            try:
-                proc.wait(delay)
-            except subprocess.TimeoutExpired:
+            if callable(delay):
+                _wait_until(proc, delay)
                 proc.send_signal(sig)
+            else:
+                try:
+                    proc.wait(delay)
+                except subprocess.TimeoutExpired:
+                    proc.send_signal(sig)
         out, err = proc.communicate(timeout=case.timeout)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, 9)
@@ -244,6 +248,13 @@ def _wait_for_cpu(proc, seconds: float, limit: float = 120.0) -> None:
         if used is None or used >= seconds:
             return
         time.sleep(0.05)
+
+
+def _wait_until(proc, ready, limit: float = 20.0) -> None:
+    """Until ready(pid) is true, or the process has ended, or `limit` s of wall time passed."""
+    t0 = time.monotonic()
+    while proc.poll() is None and time.monotonic() - t0 < limit and not ready(proc.pid):
+        time.sleep(0.02)
 
 
 def _leftovers(work: Path) -> list[str]:

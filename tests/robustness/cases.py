@@ -51,7 +51,8 @@ class Case:
     env: dict[str, str] = field(default_factory=dict)
     prepare: Callable[[Path, dict], None] | None = None  # extra set-up in (folder, {mode: FMU})
     check: Callable[[Path, object], None] | None = None  # extra assertions on (folder, process)
-    interrupt: tuple[int, float, float] | None = None  # (signal, after s of CPU, then s of wall time)
+    # (signal, after s of CPU, then s of wall time or until ready(pid) is true)
+    interrupt: tuple[int, float, float | Callable[[int], bool]] | None = None
     unprivileged: bool = False       # needs file permissions that bind (not as root)
 
 
@@ -435,6 +436,34 @@ def fmu_binary_cases() -> list[Case]:
     return cases
 
 
+def _descendants(pid: int) -> list[int]:
+    """The processes below `pid` (Linux /proc/PID/task/*/children), children first."""
+    found, todo = [], [pid]
+    while todo:
+        p = todo.pop(0)
+        for task in Path(f"/proc/{p}/task").glob("*/children"):
+            try:
+                kids = [int(k) for k in task.read_text().split()]
+            except OSError:
+                continue
+            found += kids
+            todo += kids
+    return found
+
+
+def _fmu_worker_sleeping(pid: int) -> bool:
+    """A process below the case's, its FMU worker, sleeps in nanosleep: the hanging FMU's
+    fmi2DoStep (``for (;;) sleep(1)``, fmu/failing.c) has been reached. The case's own
+    process is not looked at (it waits for the worker's answer in a futex or poll)."""
+    for child in _descendants(pid):
+        try:
+            if "nanosleep" in Path(f"/proc/{child}/wchan").read_text():
+                return True
+        except OSError:
+            pass
+    return False
+
+
 def interrupt_cases() -> list[Case]:
     long_run = """\
 experiment: {stop: 100000 s, step: 1 ms, output_interval: 10 ms}
@@ -448,18 +477,20 @@ record: [body.x, body.v]
     # The signal comes once the case's process has used this much CPU (its start-up is past,
     # whatever the load), then after the delay. The process is forked with numpy, scipy and
     # PyYAML imported (test_robustness): its start-up up to the first step (crawlerfeed's
-    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.5 s is well
-    # into the run, thousands of rows of this small diagram. The hanging FMU's run spends
-    # its time waiting for the FMU's worker, not computing: 0.1 s of CPU is past the parent's
-    # start, and the 5 s delay lets the worker load the FMU and hang in its step.
+    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.0 s is well
+    # into the run: the Python engine steps this small diagram at ~700 000 steps per second
+    # (20 000 in 0.03 s, measured), so the remaining >= 0.4 s give thousands of rows
+    # (_interrupted asks > 10), and the 1e8 steps of the whole run cannot end first. The
+    # hanging FMU's run spends its time waiting for the FMU's worker, not computing: it is
+    # signalled once the worker sleeps in the FMU's hanging step (or after 20 s).
     return [
-        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.5, 0.5),
+        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.0, 0.1),
              stderr=["interrupted"], finding=5, check=_interrupted),
-        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.5, 0.5),
+        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.0, 0.1),
              stderr=["terminated|interrupted"], finding=5, check=_interrupted),
         Case("sigterm_fmu_run_cleans_up", {"d.yaml": FMU_DIAGRAM.format(mode="HANG", extra=", timeout: 60 s")},
-             run, exit=143, interrupt=(signal.SIGTERM, 0.1, 5.0), stderr=["terminated|interrupted"], finding=5,
-             timeout=30),
+             run, exit=143, interrupt=(signal.SIGTERM, 0.1, _fmu_worker_sleeping),
+             stderr=["terminated|interrupted"], finding=5, timeout=30),
     ]
 
 
@@ -647,8 +678,12 @@ def round3_cases() -> list[Case]:
     ]
     stiff = ["run", str(SCENARIOS / "single_drive.yaml"), "--reference", "--set", "motorA.K_pp=1e9", "--quiet"]
     cases += [
-        Case("reference_stiff_loop_wall_limit", {}, stiff + ["--max-wall", "2", "--json", "--out", "@W@/o.csv"],
-             exit=1, stderr=["stopped at the wall-time limit of 2 s, at t = "], timeout=90, finding=22,
+        # 1 s of wall time (was 2 s, the same proof at twice the cost): the stiff loop's solver
+        # is then at t ~ 2.5 ms of 6 s (steps of ~2 us), past the rows at 0, 1 and 2 ms that
+        # _complete_rows asks for; the limit striking before any row is
+        # test_reference_wall_limit's
+        Case("reference_stiff_loop_wall_limit", {}, stiff + ["--max-wall", "1", "--json", "--out", "@W@/o.csv"],
+             exit=1, stderr=["stopped at the wall-time limit of 1 s, at t = "], timeout=90, finding=22,
              check=lambda w, p: (_strict_json(w, p), _complete_rows(w))),
         Case("reference_max_wall_nan", {"d.yaml": GOOD}, run + ["--reference", "--max-wall", "nan"],
              stderr=["--max-wall"], finding=22),
