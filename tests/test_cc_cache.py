@@ -1,9 +1,10 @@
 """The compile cache cannot be poisoned: a folder others can write (mode 0777, 0770, another
-user's) is refused with one warning and nothing planted in it is loaded; in the user's own
-folder an artefact whose content does not match its SHA-256 record (planted, or truncated:
-it used to crash Python with SIGBUS) is rebuilt, never loaded; with the cache off nothing is
-left behind. The planted code is a library (and an object) whose constructor writes a
-marker file: the marker must never appear. See docs/robustness.md.
+user's) is refused with one warning, nothing planted in it is loaded and nothing in it is
+written; in the user's own folder an artefact whose content does not match its SHA-256 record
+(planted, or truncated: it used to crash Python with SIGBUS) is rebuilt, never loaded. With
+the cache off nothing is left behind: the robustness case
+compiled_engine_cache_off_leaves_nothing. The planted code is a library (and an object)
+whose constructor writes a marker file: the marker must never appear. See docs/robustness.md.
 """
 
 from __future__ import annotations
@@ -109,6 +110,7 @@ def test_cache_not_private_is_not_used(how, tmp_path, evil_library, filled_cache
         pytest.skip("giving a folder to another user needs root")
     cache = _copy_cache(filled_cache, tmp_path)
     _plant(cache, evil_library, record=True)
+    planted = {p.name: p.read_bytes() for p in cache.iterdir()}
     if how == "mode_0777":
         os.chmod(cache, 0o777)
     elif how == "group_writable":
@@ -120,6 +122,7 @@ def test_cache_not_private_is_not_used(how, tmp_path, evil_library, filled_cache
     assert re.search(r"warning: not using the compile cache .*cache: it is (owned by uid 65534|writable by)",
                      proc.stderr), proc.stderr
     assert "private temporary folder" in proc.stderr
+    assert {p.name: p.read_bytes() for p in cache.iterdir()} == planted, "a refused cache folder was written to"
 
 
 @pytest.mark.parametrize("how", ["planted_without_record", "truncated"])
@@ -154,9 +157,3 @@ def test_cache_default_is_the_users_cache_folder(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", "relative/path")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert cc_cache.default_dir() == tmp_path / "home" / ".cache" / "crawlerfeed"
-
-
-def test_cache_off_leaves_nothing_behind(tmp_path):
-    """CRAWLERFEED_CC_CACHE=off: the libraries go to a private folder removed at exit."""
-    (tmp_path / "d.yaml").write_text(GOOD)
-    _assert_clean_run(tmp_path, _cache_run(tmp_path, Path("off")))

@@ -221,7 +221,8 @@ def test_unreachable_scheduler_is_a_user_error():
     with pytest.raises(UserError, match="cannot connect to a Dask scheduler"):
         from crawlerfeed.executors import DaskExecutor
 
-        DaskExecutor("tcp://127.0.0.1:9", timeout=2)
+        # port 9 refuses at once; Dask retries until the timeout, so 0.5 s proves what 2 s did
+        DaskExecutor("tcp://127.0.0.1:9", timeout=0.5)
 
 
 def test_creep_metric_plugin_matches_the_creep_module(tmp_path):

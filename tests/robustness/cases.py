@@ -502,14 +502,10 @@ def _script(name: str, text: str):
     return make
 
 
-def _shared_folder(work: Path, fmus=None) -> None:
-    (work / "shared").mkdir()
-    os.chmod(work / "shared", 0o777)
-
-
 def _nothing_in(name: str):
     def check(work: Path, proc) -> None:
-        assert not list((work / name).iterdir()), "a refused cache folder was written to"
+        left = list((work / name).iterdir())
+        assert not left, f"left in {name}: {left}"
     return check
 
 
@@ -662,14 +658,11 @@ def round3_cases() -> list[Case]:
              prepare=_script("cc", "#!/nonexistent/sh\n"), env={"CC": "@W@/cc"}, stderr=["cannot be run"],
              finding=22),
         Case("compiled_engine_cache_off_leaves_nothing", {"d.yaml": GOOD}, run + ["--engine", "compiled"], exit=0,
-             env={"CRAWLERFEED_CC_CACHE": "off"}, finding=22),
+             env={"CRAWLERFEED_CC_CACHE": "off"}, check=_nothing_in("tmp"), finding=22),
         Case("compiled_engine_failure_leaves_nothing", {"d.yaml": GOOD}, run + ["--engine", "compiled"],
              env={"CRAWLERFEED_CC_CACHE": "off", "CC": "@W@/cc"}, prepare=_script("cc", "#!/bin/sh\nexit 1\n"),
              stderr=["compiling C sources with .*cc failed", r"exit status 1, no message"], finding=22),
-        Case("cache_folder_of_others_refused", {"d.yaml": GOOD}, run + ["--engine", "compiled"], exit=0,
-             env={"CRAWLERFEED_CC_CACHE": "@W@/shared"}, prepare=_shared_folder,
-             stderr=["warning: not using the compile cache .*shared: it is writable by group and others"],
-             check=_nothing_in("shared"), finding=22),
+        # a cache folder others can write: test_cc_cache's test_cache_not_private_is_not_used
         Case("table_fifo", {"d.yaml": GOOD.replace("force: {type: constant, parameters: {value: 2}}",
                                                    "force: {type: table, parameters: {path: @W@/fifo.csv}}")},
              prepare=_fifo, stderr=["not a regular file"], timeout=30, at="d.yaml:3", finding=22),
