@@ -8,7 +8,7 @@ Two sources:
   ``timeout``, ``max_stderr``, ``max_errors``); a line ending in ``#!`` is where the error
   must be located (``file:line:``); ``#: file: NAME`` starts a further file of the case.
 - the generated cases below: inputs that cannot be written as plain UTF-8 text (encodings,
-  2 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
+  1 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
   archives and FMUs that fail inside their binary (built from ``fmu/failing.c``), and
   interrupted runs.
 
@@ -166,12 +166,13 @@ def _interrupted(work: Path, proc) -> None:
 
 
 def _about_as_fast_as_libyaml(work: Path, proc) -> None:
-    """`check` of a 2 MB file within 3 times the CPU time of a bare libyaml load of it, plus
-    1 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
+    """`check` of a 1 MB file within twice the CPU time of a bare libyaml load of it, plus
+    0.5 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
     two sides unequally (the case and the bare load run at different moments), not their CPU
-    times. Measured (PyYAML 6, 2 MB): bare libyaml 1.2 s, check 2.4 s, the pure-Python
-    parser 4.9 s, i.e. check on it about 6 s against the bound's 4.5 s; the margins on both
-    sides are those the 10 MB file had against a wall-time bound with 5 s to start."""
+    times. Measured (PyYAML 6, 1 MB, one BLAS thread): bare libyaml 0.53 s, check 0.91 s in a
+    fresh process (0.75 s forked), the pure-Python parser 2.2 s, i.e. check on it about 2.8 s
+    against the bound's 1.56 s: 1.7 times the bound's margin on the good side, 1.8 on the bad
+    one (the 2 MB file of before had 1.9 and 1.3 against 3 x bare + 1 s, at twice the cost)."""
     import time
 
     import yaml
@@ -180,7 +181,7 @@ def _about_as_fast_as_libyaml(work: Path, proc) -> None:
     t0 = time.process_time()
     yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     bare = time.process_time() - t0
-    assert proc.cpu <= 3 * bare + 1.0, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
+    assert proc.cpu <= 2 * bare + 0.5, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
 
 
 def encoding_cases() -> list[Case]:
@@ -205,13 +206,13 @@ def size_cases() -> list[Case]:
            "  body: {type: mass, parameter_sets: [s0], inputs: {F: 0 N}}", ""]
     entry = "    {name}: {{value: 1.5 kg, source: 'a measured mass, see the test bench notes'}}"
     params = ["parameter_sets:", "  s0: {m: 1 kg}", "  s1:"]
-    params += [entry.format(name=f"p{i}") for i in range(2_000_000 // len(entry))] + [""]
+    params += [entry.format(name=f"p{i}") for i in range(1_000_000 // len(entry))] + [""]
     return [
         Case("check_3000_node_chain", {"d.yaml": "\n".join(chain)}, exit=0, timeout=25, finding=4,
              stderr_not=["."]),
         Case("run_3000_outputs", {"d.yaml": "\n".join(chain)}, argv=["run", "@D@", "--quiet", "--json"],
              exit=0, timeout=40, finding=4),
-        Case("check_2_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
+        Case("check_1_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
              finding=6, check=_about_as_fast_as_libyaml),
     ]
 
