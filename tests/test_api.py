@@ -5,8 +5,6 @@ results go to numpy, pandas and figures, and the example script runs."""
 from __future__ import annotations
 
 import doctest
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -127,11 +125,16 @@ def test_docstring_examples():
     assert doctest.testmod(crawlerfeed.units)[1] >= 4
 
 
-def test_example_script_runs(tmp_path):
-    proc = subprocess.run([sys.executable, str(ROOT / "examples" / "api_tour.py"), str(tmp_path)],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
-    lines = {ln.split()[0]: ln.split() for ln in proc.stdout.splitlines() if ln.startswith(("single", "dual"))}
+def test_example_script_runs(tmp_path, monkeypatch, capsys):
+    """`python examples/api_tour.py DIR` exits with main(DIR): main is run here, in this process
+    (a separate interpreter proved nothing more and cost its start and imports, ~1 s)."""
+    import runpy
+
+    monkeypatch.chdir(tmp_path)
+    script = runpy.run_path(str(ROOT / "examples" / "api_tour.py"), run_name="api_tour")
+    assert script["main"](tmp_path) == 0
+    out = capsys.readouterr().out
+    lines = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln.startswith(("single", "dual"))}
     # at 2 mm/s the single drive creeps and the dual drive does not (the paper's claim)
     assert lines["single_drive"][-1] == "True" and lines["dual_drive"][-1] == "False"
     assert (tmp_path / "api_tour.png").stat().st_size > 10_000
