@@ -381,7 +381,11 @@ def fmu_archive_cases() -> list[Case]:
         with zipfile.ZipFile(fmus["ERROR"]) as zin, zipfile.ZipFile(work / "many.fmu", "w") as zout:
             for info in zin.infolist():
                 zout.writestr(info, zin.read(info.filename))
-            for i in range(100_000):
+            # one entry over the limit (was 100 000: five times the writing and reading for
+            # the same refusal, and the boundary itself was not tried)
+            from crawlerfeed.fmus.fmu_archive import MAX_ENTRIES
+
+            for i in range(MAX_ENTRIES + 1 - len(zin.infolist())):
                 zout.writestr(f"resources/e{i}", b"")
 
     def huge_md(work: Path, fmus: dict) -> None:
