@@ -178,10 +178,12 @@ def test_crawlerfeed_run_builds_every_block_once(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("options", [["--extrapolation", "1"], ["--coupling", "iterative"]],
                          ids=["explicit", "iterative"])
 def test_sigint_to_a_coupled_cli_run_writes_the_rows_so_far(tmp_path, options):
-    """A real SIGINT, sent once the run has used 1.5 s of CPU (its start-up is past whatever the
+    """A real SIGINT, sent once the run has used 1.0 s of CPU (its start-up is past whatever the
     load): exit 130, the rows so far in the CSV, the JSON summary says interrupted. Start-up
-    to the first step costs 0.65-0.7 s of CPU (measured: the whole 0.2 s run 0.66-0.71 s, a
-    2 s run 0.86-0.89 s), so the signal comes some 8 s of simulated time into the run."""
+    to the first step costs 0.35-0.45 s of CPU with one OpenBLAS thread (the suite's), 0.65-0.7 s
+    with the default pool (measured: the whole 0.2 s run; a 20 s run 1.1 s explicit, 1.6 s
+    iterative), so the signal comes at least 4 s of simulated time, 400 rows, into the run
+    (0.3 s past even the default start-up; 1.5 s of CPU proved the same)."""
     import signal
     import time
 
@@ -192,7 +194,7 @@ def test_sigint_to_a_coupled_cli_run_writes_the_rows_so_far(tmp_path, options):
                             stderr=subprocess.PIPE, text=True, env=dict(os.environ, TMPDIR=str(tmp_path)))
     try:
         p, t0 = psutil.Process(proc.pid), time.monotonic()
-        while proc.poll() is None and time.monotonic() - t0 < 120 and sum(p.cpu_times()[:2]) < 1.5:
+        while proc.poll() is None and time.monotonic() - t0 < 120 and sum(p.cpu_times()[:2]) < 1.0:
             time.sleep(0.05)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=120)
