@@ -8,7 +8,7 @@ Two sources:
   ``timeout``, ``max_stderr``, ``max_errors``); a line ending in ``#!`` is where the error
   must be located (``file:line:``); ``#: file: NAME`` starts a further file of the case.
 - the generated cases below: inputs that cannot be written as plain UTF-8 text (encodings,
-  2 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
+  1 MB files, thousands of nodes), command-line misuse on a good diagram, hostile FMU
   archives and FMUs that fail inside their binary (built from ``fmu/failing.c``), and
   interrupted runs.
 
@@ -51,7 +51,8 @@ class Case:
     env: dict[str, str] = field(default_factory=dict)
     prepare: Callable[[Path, dict], None] | None = None  # extra set-up in (folder, {mode: FMU})
     check: Callable[[Path, object], None] | None = None  # extra assertions on (folder, process)
-    interrupt: tuple[int, float, float] | None = None  # (signal, after s of CPU, then s of wall time)
+    # (signal, after s of CPU, then s of wall time or until ready(pid) is true)
+    interrupt: tuple[int, float, float | Callable[[int], bool]] | None = None
     unprivileged: bool = False       # needs file permissions that bind (not as root)
 
 
@@ -165,12 +166,13 @@ def _interrupted(work: Path, proc) -> None:
 
 
 def _about_as_fast_as_libyaml(work: Path, proc) -> None:
-    """`check` of a 2 MB file within 3 times the CPU time of a bare libyaml load of it, plus
-    1 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
+    """`check` of a 1 MB file within twice the CPU time of a bare libyaml load of it, plus
+    0.5 s to start. CPU time, not wall time: a loaded machine stretches the wall times of the
     two sides unequally (the case and the bare load run at different moments), not their CPU
-    times. Measured (PyYAML 6, 2 MB): bare libyaml 1.2 s, check 2.4 s, the pure-Python
-    parser 4.9 s, i.e. check on it about 6 s against the bound's 4.5 s; the margins on both
-    sides are those the 10 MB file had against a wall-time bound with 5 s to start."""
+    times. Measured (PyYAML 6, 1 MB, one BLAS thread): bare libyaml 0.53 s, check 0.91 s in a
+    fresh process (0.75 s forked), the pure-Python parser 2.2 s, i.e. check on it about 2.8 s
+    against the bound's 1.56 s: 1.7 times the bound's margin on the good side, 1.8 on the bad
+    one (the 2 MB file of before had 1.9 and 1.3 against 3 x bare + 1 s, at twice the cost)."""
     import time
 
     import yaml
@@ -179,7 +181,7 @@ def _about_as_fast_as_libyaml(work: Path, proc) -> None:
     t0 = time.process_time()
     yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     bare = time.process_time() - t0
-    assert proc.cpu <= 3 * bare + 1.0, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
+    assert proc.cpu <= 2 * bare + 0.5, f"check took {proc.cpu:.1f} s of CPU, a bare libyaml load {bare:.1f} s"
 
 
 def encoding_cases() -> list[Case]:
@@ -204,13 +206,13 @@ def size_cases() -> list[Case]:
            "  body: {type: mass, parameter_sets: [s0], inputs: {F: 0 N}}", ""]
     entry = "    {name}: {{value: 1.5 kg, source: 'a measured mass, see the test bench notes'}}"
     params = ["parameter_sets:", "  s0: {m: 1 kg}", "  s1:"]
-    params += [entry.format(name=f"p{i}") for i in range(2_000_000 // len(entry))] + [""]
+    params += [entry.format(name=f"p{i}") for i in range(1_000_000 // len(entry))] + [""]
     return [
         Case("check_3000_node_chain", {"d.yaml": "\n".join(chain)}, exit=0, timeout=25, finding=4,
              stderr_not=["."]),
         Case("run_3000_outputs", {"d.yaml": "\n".join(chain)}, argv=["run", "@D@", "--quiet", "--json"],
              exit=0, timeout=40, finding=4),
-        Case("check_2_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
+        Case("check_1_MB_yaml", {"d.yaml": "\n".join(big), "p.yaml": "\n".join(params)}, exit=0, timeout=300,
              finding=6, check=_about_as_fast_as_libyaml),
     ]
 
@@ -379,7 +381,11 @@ def fmu_archive_cases() -> list[Case]:
         with zipfile.ZipFile(fmus["ERROR"]) as zin, zipfile.ZipFile(work / "many.fmu", "w") as zout:
             for info in zin.infolist():
                 zout.writestr(info, zin.read(info.filename))
-            for i in range(100_000):
+            # one entry over the limit (was 100 000: five times the writing and reading for
+            # the same refusal, and the boundary itself was not tried)
+            from crawlerfeed.fmus.fmu_archive import MAX_ENTRIES
+
+            for i in range(MAX_ENTRIES + 1 - len(zin.infolist())):
                 zout.writestr(f"resources/e{i}", b"")
 
     def huge_md(work: Path, fmus: dict) -> None:
@@ -435,6 +441,34 @@ def fmu_binary_cases() -> list[Case]:
     return cases
 
 
+def _descendants(pid: int) -> list[int]:
+    """The processes below `pid` (Linux /proc/PID/task/*/children), children first."""
+    found, todo = [], [pid]
+    while todo:
+        p = todo.pop(0)
+        for task in Path(f"/proc/{p}/task").glob("*/children"):
+            try:
+                kids = [int(k) for k in task.read_text().split()]
+            except OSError:
+                continue
+            found += kids
+            todo += kids
+    return found
+
+
+def _fmu_worker_sleeping(pid: int) -> bool:
+    """A process below the case's, its FMU worker, sleeps in nanosleep: the hanging FMU's
+    fmi2DoStep (``for (;;) sleep(1)``, fmu/failing.c) has been reached. The case's own
+    process is not looked at (it waits for the worker's answer in a futex or poll)."""
+    for child in _descendants(pid):
+        try:
+            if "nanosleep" in Path(f"/proc/{child}/wchan").read_text():
+                return True
+        except OSError:
+            pass
+    return False
+
+
 def interrupt_cases() -> list[Case]:
     long_run = """\
 experiment: {stop: 100000 s, step: 1 ms, output_interval: 10 ms}
@@ -448,18 +482,20 @@ record: [body.x, body.v]
     # The signal comes once the case's process has used this much CPU (its start-up is past,
     # whatever the load), then after the delay. The process is forked with numpy, scipy and
     # PyYAML imported (test_robustness): its start-up up to the first step (crawlerfeed's
-    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.5 s is well
-    # into the run, thousands of rows of this small diagram. The hanging FMU's run spends
-    # its time waiting for the FMU's worker, not computing: 0.1 s of CPU is past the parent's
-    # start, and the 5 s delay lets the worker load the FMU and hang in its step.
+    # import, loading, the stability prediction) costs 0.3-0.6 s of CPU, so 1.0 s is well
+    # into the run: the Python engine steps this small diagram at ~700 000 steps per second
+    # (20 000 in 0.03 s, measured), so the remaining >= 0.4 s give thousands of rows
+    # (_interrupted asks > 10), and the 1e8 steps of the whole run cannot end first. The
+    # hanging FMU's run spends its time waiting for the FMU's worker, not computing: it is
+    # signalled once the worker sleeps in the FMU's hanging step (or after 20 s).
     return [
-        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.5, 0.5),
+        Case("sigint_keeps_rows", {"d.yaml": long_run}, run, exit=130, interrupt=(signal.SIGINT, 1.0, 0.1),
              stderr=["interrupted"], finding=5, check=_interrupted),
-        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.5, 0.5),
+        Case("sigterm_keeps_rows", {"d.yaml": long_run}, run, exit=143, interrupt=(signal.SIGTERM, 1.0, 0.1),
              stderr=["terminated|interrupted"], finding=5, check=_interrupted),
         Case("sigterm_fmu_run_cleans_up", {"d.yaml": FMU_DIAGRAM.format(mode="HANG", extra=", timeout: 60 s")},
-             run, exit=143, interrupt=(signal.SIGTERM, 0.1, 5.0), stderr=["terminated|interrupted"], finding=5,
-             timeout=30),
+             run, exit=143, interrupt=(signal.SIGTERM, 0.1, _fmu_worker_sleeping),
+             stderr=["terminated|interrupted"], finding=5, timeout=30),
     ]
 
 
@@ -471,14 +507,10 @@ def _script(name: str, text: str):
     return make
 
 
-def _shared_folder(work: Path, fmus=None) -> None:
-    (work / "shared").mkdir()
-    os.chmod(work / "shared", 0o777)
-
-
 def _nothing_in(name: str):
     def check(work: Path, proc) -> None:
-        assert not list((work / name).iterdir()), "a refused cache folder was written to"
+        left = list((work / name).iterdir())
+        assert not left, f"left in {name}: {left}"
     return check
 
 
@@ -631,14 +663,11 @@ def round3_cases() -> list[Case]:
              prepare=_script("cc", "#!/nonexistent/sh\n"), env={"CC": "@W@/cc"}, stderr=["cannot be run"],
              finding=22),
         Case("compiled_engine_cache_off_leaves_nothing", {"d.yaml": GOOD}, run + ["--engine", "compiled"], exit=0,
-             env={"CRAWLERFEED_CC_CACHE": "off"}, finding=22),
+             env={"CRAWLERFEED_CC_CACHE": "off"}, check=_nothing_in("tmp"), finding=22),
         Case("compiled_engine_failure_leaves_nothing", {"d.yaml": GOOD}, run + ["--engine", "compiled"],
              env={"CRAWLERFEED_CC_CACHE": "off", "CC": "@W@/cc"}, prepare=_script("cc", "#!/bin/sh\nexit 1\n"),
              stderr=["compiling C sources with .*cc failed", r"exit status 1, no message"], finding=22),
-        Case("cache_folder_of_others_refused", {"d.yaml": GOOD}, run + ["--engine", "compiled"], exit=0,
-             env={"CRAWLERFEED_CC_CACHE": "@W@/shared"}, prepare=_shared_folder,
-             stderr=["warning: not using the compile cache .*shared: it is writable by group and others"],
-             check=_nothing_in("shared"), finding=22),
+        # a cache folder others can write: test_cc_cache's test_cache_not_private_is_not_used
         Case("table_fifo", {"d.yaml": GOOD.replace("force: {type: constant, parameters: {value: 2}}",
                                                    "force: {type: table, parameters: {path: @W@/fifo.csv}}")},
              prepare=_fifo, stderr=["not a regular file"], timeout=30, at="d.yaml:3", finding=22),
@@ -647,8 +676,12 @@ def round3_cases() -> list[Case]:
     ]
     stiff = ["run", str(SCENARIOS / "single_drive.yaml"), "--reference", "--set", "motorA.K_pp=1e9", "--quiet"]
     cases += [
-        Case("reference_stiff_loop_wall_limit", {}, stiff + ["--max-wall", "2", "--json", "--out", "@W@/o.csv"],
-             exit=1, stderr=["stopped at the wall-time limit of 2 s, at t = "], timeout=90, finding=22,
+        # 1 s of wall time (was 2 s, the same proof at twice the cost): the stiff loop's solver
+        # is then at t ~ 2.5 ms of 6 s (steps of ~2 us), past the rows at 0, 1 and 2 ms that
+        # _complete_rows asks for; the limit striking before any row is
+        # test_reference_wall_limit's
+        Case("reference_stiff_loop_wall_limit", {}, stiff + ["--max-wall", "1", "--json", "--out", "@W@/o.csv"],
+             exit=1, stderr=["stopped at the wall-time limit of 1 s, at t = "], timeout=90, finding=22,
              check=lambda w, p: (_strict_json(w, p), _complete_rows(w))),
         Case("reference_max_wall_nan", {"d.yaml": GOOD}, run + ["--reference", "--max-wall", "nan"],
              stderr=["--max-wall"], finding=22),
