@@ -15,6 +15,7 @@ update_discrete_states -> EventInfo, ...) / typed get/set of values / FMU states
 from __future__ import annotations
 
 import ctypes
+import functools
 from collections import deque
 from ctypes import POINTER, byref, c_bool, c_char_p, c_double, c_int, c_size_t, c_uint32, c_void_p
 from dataclasses import dataclass
@@ -184,7 +185,10 @@ class _Fmi2Callbacks(ctypes.Structure):
                 ("stepFinished", c_void_p), ("componentEnvironment", c_void_p)]
 
 
+@functools.lru_cache(maxsize=1)
 def _libc():
+    """The C library (its calloc and free are the FMU's memory callbacks), found once:
+    find_library runs ldconfig in a process each time (121 times in a run of the tests)."""
     import ctypes.util
 
     name = ctypes.util.find_library("c") or ctypes.util.find_library("msvcrt")
