@@ -331,3 +331,18 @@ def test_seeded_search_of_the_single_drive_is_a_few_runs_either_side_of_the_hopf
     a, b = out["bracket_mm_s"]
     assert out["search"]["kind"] == "seeded" and 2.39 < a < 2.395 and 2.405 < b < 2.42
     assert out["mechanism"] == "stick-slip" and [r["stop"] for r in out["runs"]] == [96.0, 96.0] and out["hopf"]["agrees"] is True and "search started" in out["hopf"]["note"]
+
+
+@pytest.mark.parametrize("speed, length", [(0.02, 6.0), (0.03, 10.0), (0.037, 5.0)])
+def test_a_runs_first_seconds_judge_as_the_shorter_run(speed, length):
+    # the seeded search makes the doubling check's runs first and takes the shorter runs from
+    # their first half: stalled, sustained, and (0.03 at 10 s, 0.037 at 5 s) undecided runs
+    # that the shorter run extends to the longer one's length; the same dict, bit for bit
+    from crawlerfeed.paper.constant_runs import run_constant_feed
+
+    kw = dict(signal="body.v")
+    short = run_constant_feed(RIG, {}, "command.slope", speed, stop=length, **kw)
+    both = run_constant_feed(RIG, {}, "command.slope", speed, stop=2 * length, prefix=length, **kw)
+    got = both.pop("prefix_run")
+    assert got is not None
+    assert {k: v for k, v in got.items() if k != "wall_s"} == {k: v for k, v in short.items() if k != "wall_s"}

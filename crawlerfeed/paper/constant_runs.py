@@ -49,10 +49,15 @@ def can_start_sliding(diagram, param: str) -> bool:
 def run_constant_feed(path: str, overrides: Mapping[str, Any], param: str, speed: float,
                       signal: str = DEFAULT_SIGNAL, stop: float | None = None,
                       output_interval: float | None = OUTPUT_INTERVAL, extensions: int = EXTENSIONS,
-                      start: str = REST, from_speed: float | None = None) -> dict:
+                      start: str = REST, from_speed: float | None = None, prefix: float | None = None) -> dict:
     """One run at commanded `speed` [m/s] (module docstring); `stop` is the judged length [s]
     (default: the diagram's stop time). The metrics of crawlerfeed.paper.creep as a dict, with
-    'status', 'engine', 'start' and 'wall_s'. Top-level (picklable) for a process pool."""
+    'status', 'engine', 'start' and 'wall_s'. Top-level (picklable) for a process pool.
+
+    `prefix` (< stop): also the dict the run of length `prefix` gives, under 'prefix_run', from
+    this run's first `prefix` seconds (a run's first steps do not depend on its stop time): its
+    own metrics when they decide, else this run's (what it would have extended to), or None when
+    neither decides."""
     from .creep import constant_feed_arrays
     from ..diagram import load_diagram
     from ..compiled import SimulationError, default_engine, simulate
@@ -84,11 +89,21 @@ def run_constant_feed(path: str, overrides: Mapping[str, Any], param: str, speed
         t, v = result.time, result[signal]
         m = t >= t0 - 1e-9
         metrics = constant_feed_arrays(t[m] - t0, v[m], speed, final=k == extensions)
+        if k == 0 and prefix is not None:
+            head = m & (t <= t0 + prefix + 1e-9)
+            first = constant_feed_arrays(t[head] - t0, v[head], speed, final=extensions == 0)
         if metrics.creeping is not None:
             break
         length *= 2.0
     d = metrics.as_dict()
     d.update(status="ok", start=start, engine=result.meta.get("engine", engine), wall_s=time.perf_counter() - wall0)
+    if prefix is not None:
+        if first.creeping is not None:
+            d["prefix_run"] = dict(first.as_dict(), status="ok", start=start, engine=d["engine"], wall_s=d["wall_s"])
+        elif k == 0 and extensions >= 2:   # the shorter run would have been extended to this one
+            d["prefix_run"] = dict(d)
+        else:
+            d["prefix_run"] = None
     return d
 
 
@@ -141,6 +156,23 @@ class DiagramEvaluator:
             self.cache.update(zip(todo, done))
             return [self.cache[k] for k in keys]
         return evaluate
+
+    def prefetch(self, speeds: Sequence[float], stop: float, prefix: float) -> None:
+        """Runs from rest at `speeds` of length `stop` that also give the runs of length `prefix`
+        (run_constant_feed's `prefix`): a search that will ask for both (the doubling check)
+        makes each simulation once. A shorter run its longer one cannot tell is left to be made."""
+        todo = [float(v) for v in speeds if (float(v), stop, REST, None) not in self.cache]
+        args = [(self.path, self.overrides, self.param, v, self.signal, stop, self.output_interval, EXTENSIONS,
+                 REST, None, prefix) for v in todo]
+        if self.executor is None:
+            done = [run_constant_feed(*a) for a in args]
+        else:
+            done = [f.result() for f in [self.executor.submit(run_constant_feed, *a) for a in args]]
+        for v, d in zip(todo, done):
+            short = d.pop("prefix_run", None)
+            self.cache[(v, stop, REST, None)] = d
+            if short is not None:
+                self.cache.setdefault((v, prefix, REST, None), short)
 
     def __call__(self, speeds: Sequence[float]) -> list[dict]:
         return self.at(self.stop)(speeds)

@@ -82,6 +82,8 @@ def settle_length(search: Search, base: float, auto: bool = True, cap: float = M
     if auto and first is not None:
         lin = first[1]
         L = max(L, lin["stop_s"])
+        if 2 * L <= 2 * cap * (1 + 1e-9):   # the doubling check will ask for the seed's pair at 2 L too
+            ev.prefetch(first[0], 2 * L, L)
     res = search.boundary(L)
     history = [{"stop_s": L, "bracket_mm_s": _mm(res.bracket)}]
     if auto:
