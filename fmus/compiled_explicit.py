@@ -46,9 +46,7 @@ class CompiledExplicit(CompiledWhole):
 
     def __init__(self, diagram, exp, record, coupling):
         self.net = net = Network(diagram, coupling, exp.step)
-        if exp.steps % net.hyperperiod:
-            raise UserError(f"the run's {exp.steps} steps are not a whole number of the nodes' common period "
-                            f"({net.hyperperiod} base steps)")
+        net.check_steps(exp.steps)
         super().__init__(diagram, exp, record, coupling, net.names, explicit_nodes(diagram, coupling, exp.step))
         refresh = Explicit(net, exp.master).refresh
         links = [L for into in net.into for L in into]     # node by node, in the order Python gathers them

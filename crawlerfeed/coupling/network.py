@@ -58,6 +58,12 @@ class Network:
         self.history = History(len(self.blocks), 3)   # three values: order 2 and the predictors
         self.held = [0.0] * len(self.links)          # the value each link held over its last step
 
+    def check_steps(self, steps: int) -> None:
+        """Refuse a run whose base steps are not a whole number of the nodes' common period."""
+        if steps % self.hyperperiod:
+            raise UserError(f"the run's {steps} steps are not a whole number of the nodes' common period "
+                            f"({self.hyperperiod} base steps)")
+
     # -- values ----------------------------------------------------------------------------
     def held_value(self, L: Link, k: int) -> float:
         """Input of link L over its consumer's step from base step k."""

@@ -147,13 +147,7 @@ class DiagramEvaluator:
         def evaluate(speeds: Sequence[float]) -> list[dict]:
             keys = [(float(v), stop, start, from_speed) for v in speeds]
             todo = [k for k in dict.fromkeys(keys) if k not in self.cache]
-            args = [(self.path, self.overrides, self.param, k[0], self.signal, k[1], self.output_interval,
-                     EXTENSIONS, start, from_speed) for k in todo]
-            if self.executor is None:
-                done = [run_constant_feed(*a) for a in args]
-            else:
-                done = [f.result() for f in [self.executor.submit(run_constant_feed, *a) for a in args]]
-            self.cache.update(zip(todo, done))
+            self.cache.update(zip(todo, self._runs([k[0] for k in todo], stop, start, from_speed)))
             return [self.cache[k] for k in keys]
         return evaluate
 
@@ -162,17 +156,19 @@ class DiagramEvaluator:
         (run_constant_feed's `prefix`): a search that will ask for both (the doubling check)
         makes each simulation once. A shorter run its longer one cannot tell is left to be made."""
         todo = [float(v) for v in speeds if (float(v), stop, REST, None) not in self.cache]
-        args = [(self.path, self.overrides, self.param, v, self.signal, stop, self.output_interval, EXTENSIONS,
-                 REST, None, prefix) for v in todo]
-        if self.executor is None:
-            done = [run_constant_feed(*a) for a in args]
-        else:
-            done = [f.result() for f in [self.executor.submit(run_constant_feed, *a) for a in args]]
-        for v, d in zip(todo, done):
+        for v, d in zip(todo, self._runs(todo, stop, REST, None, prefix)):
             short = d.pop("prefix_run", None)
             self.cache[(v, stop, REST, None)] = d
             if short is not None:
                 self.cache.setdefault((v, prefix, REST, None), short)
+
+    def _runs(self, speeds, stop, start, from_speed, prefix=None) -> list[dict]:
+        """run_constant_feed at each speed, in the pool when there is one, in order."""
+        args = [(self.path, self.overrides, self.param, v, self.signal, stop, self.output_interval, EXTENSIONS,
+                 start, from_speed, prefix) for v in speeds]
+        if self.executor is None:
+            return [run_constant_feed(*a) for a in args]
+        return [f.result() for f in [self.executor.submit(run_constant_feed, *a) for a in args]]
 
     def __call__(self, speeds: Sequence[float]) -> list[dict]:
         return self.at(self.stop)(speeds)

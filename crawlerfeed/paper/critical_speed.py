@@ -211,7 +211,7 @@ def seed_of(scan: dict, search: str) -> tuple[float | None, str]:
         return None, "full: the linearised loop loses stability nowhere in [lo, hi]"
     top = max(loss, key=lambda h: h["speed"])
     if chain and search == "auto":
-        return None, (f"full: the chain band (> 50 Hz) changes stability at "
+        return None, ("full: the chain band (> 50 Hz) changes stability at "
                       + ", ".join(f"{h['speed'] * 1e3:.3f}" for h in chain) + " mm/s, a flutter band to scan")
     return top["speed"], f"seeded at the {top['band']} band's Hopf speed {top['speed'] * 1e3:.4f} mm/s"
 
@@ -256,12 +256,13 @@ def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mappi
     try:
         with DiagramEvaluator(path, overrides, param, signal, jobs=jobs, executor=executor) as ev:
             seed, why, first = None, "full search asked for", None
-            if search != "full":
+            if search != "full":   # the seed needs the scan first
                 args = (path, lo, hi, tol, overrides, param, search, base)
                 job = ev.submit(seeding, *args)
                 scan, seed, why, first = job.result() if job is not None else seeding(*args)
-            else:
-                scan = ev.submit(hopf_scan, path, lo, hi, overrides, param) if hopf else None
+            else:                   # the scan (for the cross-check) runs in the pool beside the search
+                job = ev.submit(hopf_scan, path, lo, hi, overrides, param) if hopf else None
+                scan = None
             finder = Search(ev, lo, hi, tol, per_round or PROBES, tick, plan if bar else None, seed)
             res, length = settle_length(finder, base, auto_length, first=first)
             L = length["stop_s"]
@@ -280,9 +281,9 @@ def critical_speed(path: str, lo: float, hi: float, tol: float, overrides: Mappi
                 extra["engine"] = engines[0] if len(engines) == 1 else engines
             res.runs, res.extra = ev.runs(L), extra
             if hopf:
-                done = scan if isinstance(scan, dict) else scan.result() if scan is not None else \
-                    hopf_scan(path, lo, hi, overrides, param)
-                res.hopf = cross_check(path, res.critical_speed, lo, hi, overrides, param, mech, res.bracket, done)
+                if scan is None:
+                    scan = job.result() if job is not None else hopf_scan(path, lo, hi, overrides, param)
+                res.hopf = cross_check(path, res.critical_speed, lo, hi, overrides, param, mech, res.bracket, scan)
                 if seed is not None:
                     res.hopf["note"] += (f"; the search started at {seed * 1e3:.4f} mm/s, the scan's highest loss of "
                                          "stability, so the bracket's ends are the simulations on either side of it")

@@ -14,7 +14,6 @@ import math
 from ..coupling import ALGORITHMS
 from ..coupling.energy import Energy
 from ..coupling.network import Network
-from ..errors import UserError
 from . import signals
 from .kernel import StepFailed
 from .strategies import Strategy, register
@@ -29,9 +28,7 @@ class Coupled(Strategy):
     def __init__(self, diagram, exp, record, coupling):
         super().__init__(diagram, exp, record, coupling)
         self.net = Network(diagram, coupling, exp.step)
-        if exp.steps % self.net.hyperperiod:
-            raise UserError(f"the run's {exp.steps} steps are not a whole number of the nodes' common period "
-                            f"({self.net.hyperperiod} base steps)")
+        self.net.check_steps(exp.steps)
         self.algorithm = self.ALGORITHM(self.net, exp.master, coupling)
         self.energy = Energy(self.net, coupling.bonds)
         self.readers = [signals.reader(self.names, self.blocks, s) for s in self.record]
